@@ -1,0 +1,1 @@
+"""Analyses over one model: the coupled state space, linearisation, modes."""

@@ -1,0 +1,62 @@
+"""Command line interface: ``his-exudyn <command> ...``.
+
+Each command lives in ``his_exudyn.commands.<name>`` with ``add_arguments(parser)`` and
+``run(args) -> int``; this module only dispatches and turns :class:`HisError` into a one-line
+message with exit code 2 (``--debug`` shows the traceback instead).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from .errors import HisError
+
+COMMANDS = {
+    "simulate": "Nonlinear transient simulation of a road input from static equilibrium.",
+    "modes": "Free-vibration analysis (eigenvalues, damping, mode shapes) of the linearised model.",
+    "identify": "Modal identification from free-decay records (state variable method, ERA).",
+    "table1": "Reproduce the paper's Table 1 side by side with errors and figures.",
+}
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit code 2, like every other input error
+        self.exit(2, f"error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="his-exudyn", description=__doc__.splitlines()[0])
+    parser.add_argument("--debug", action="store_true", help="show tracebacks")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for name, help_text in COMMANDS.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                       help="show tracebacks")
+        _module(name).add_arguments(p)
+    return parser
+
+
+def _module(name: str):
+    return importlib.import_module(f"his_exudyn.commands.{name}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(_module(args.command).run(args) or 0)
+    except HisError as exc:
+        if getattr(args, "debug", False):
+            raise
+        for line in exc.lines:
+            print(f"error: {line}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,57 @@
+"""The vehicle template interface: what every template (half-car, full car) provides.
+
+A template owns the mechanical layout (bodies, wheels, springs, tyres, strut mounts) and the
+hydraulic layout (a :class:`~his_exudyn.hydraulics.Circuit` per fluid circuit, assembled into
+one :class:`~his_exudyn.hydraulics.FluidNetwork`).  Analyses never look inside a template:
+they use the generalised coordinates ``q`` it names, its constant mass matrix, its applied
+forces and its strut kinematics, and :meth:`VehicleTemplate.build_exudyn` for simulation.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from ..hydraulics import FluidNetwork
+
+
+class VehicleTemplate(ABC):
+    #: generalised mechanical coordinates (displacements from static equilibrium, m or rad)
+    dof_names: list[str]
+    dof_units: list[str]
+    #: road inputs, one per tyre, in the order of ``road`` arguments
+    wheels: list[str]
+    #: struts (hydraulic cylinders), in the order of the network's strut inputs
+    struts: list[str]
+    network: FluidNetwork
+
+    @abstractmethod
+    def mass_matrix(self) -> np.ndarray:
+        """Constant mass matrix [kg, kg m^2] in ``dof_names`` order."""
+
+    @abstractmethod
+    def applied_forces(self, q, qd, r, rd, F) -> np.ndarray:
+        """Generalised forces (gravity, springs, tyres, struts) for road r, rd [m, m/s] per
+        wheel and strut forces F [N] on the body; zero at the static equilibrium."""
+
+    @abstractmethod
+    def applied_forces_jacobian(self, q, qd, r, rd, F):
+        """(df/dq, df/dqd, df/dr, df/drd, df/dF) of :meth:`applied_forces`."""
+
+    @abstractmethod
+    def strut_kinematics(self, q, qd) -> tuple[np.ndarray, np.ndarray]:
+        """Strut compressions z [m] (wheel up relative to body) and their rates [m/s]."""
+
+    @abstractmethod
+    def strut_kinematics_jacobian(self, q, qd):
+        """(dz/dq, dzdot/dq, dzdot/dqd)."""
+
+    @abstractmethod
+    def build_exudyn(self, mbs, road: dict):
+        """Add the template's Exudyn items to ``mbs``; return an
+        :class:`~his_exudyn.exudyn_model.ExudynVehicle` handle."""
+
+    @property
+    def n_dof(self) -> int:
+        return len(self.dof_names)
