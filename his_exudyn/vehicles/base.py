@@ -25,6 +25,9 @@ class VehicleTemplate(ABC):
     #: struts (hydraulic cylinders), in the order of the network's strut inputs
     struts: list[str]
     network: FluidNetwork
+    #: named multibody motion patterns for mode classification:
+    #: name -> (coefficients over dof_names, reference DOF for shape normalisation)
+    mode_patterns: dict[str, tuple[dict[str, float], str]] = {}
 
     @abstractmethod
     def mass_matrix(self) -> np.ndarray:

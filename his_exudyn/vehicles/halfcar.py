@@ -67,6 +67,12 @@ class HalfCarRollPlane(VehicleTemplate):
     dof_units = ["m", "m", "m", "rad"]
     wheels = ["left", "right"]
     struts = ["left", "right"]
+    mode_patterns = {
+        "bounce": ({"y_v": 1.0}, "y_v"),
+        "roll": ({"theta": 1.0}, "theta"),
+        "hop1": ({"y_wl": 1.0, "y_wr": 1.0}, "y_wl"),   # wheels in phase
+        "hop2": ({"y_wl": 1.0, "y_wr": -1.0}, "y_wl"),  # wheels in anti-phase
+    }
 
     def __init__(self, params: Params, circuits: list[Circuit] | None = None):
         self.params = params
