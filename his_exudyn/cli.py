@@ -22,6 +22,10 @@ COMMANDS = {
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)  # scripts must spell flags out: stable contract
+        super().__init__(*args, **kwargs)
+
     def error(self, message):  # one line, exit code 2, like every other input error
         self.exit(2, f"error: {message}\n")
 
@@ -32,10 +36,16 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for name, help_text in COMMANDS.items():
+        try:
+            module = _module(name)
+        except ModuleNotFoundError as exc:  # a command still being written is left out
+            if exc.name != f"his_exudyn.commands.{name}":
+                raise
+            continue
         p = sub.add_parser(name, help=help_text, description=help_text)
         p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                        help="show tracebacks")
-        _module(name).add_arguments(p)
+        module.add_arguments(p)
     return parser
 
 

@@ -115,8 +115,8 @@ def build_halfcar(template, mbs, road: dict[str, RoadInput]) -> ExudynVehicle:
     h_body, h_wheel = 0.6, 0.3   # reference heights [m]; only differences matter
     # sprung mass: rigid body in the x-y plane, coordinates (x, y, phi)
     n_body = mbs.AddNode(NodeRigidBody2D(referenceCoordinates=[0.0, h_body, 0.0]))
-    o_body = mbs.AddObject(ObjectRigidBody2D(nodeNumber=n_body, physicsMass=template.M,
-                                             physicsInertia=template.I))
+    o_body = mbs.AddObject(ObjectRigidBody2D(nodeNumber=n_body, mass=template.M,
+                                             inertia=template.I))
     m_com = mbs.AddMarker(MarkerBodyPosition(bodyNumber=o_body, localPosition=[0.0, 0.0, 0.0]))
     mbs.AddLoad(LoadForceVector(markerNumber=m_com, loadVector=[0.0, -template.M * g, 0.0]))
     n_ground = mbs.AddNode(NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
@@ -125,7 +125,7 @@ def build_halfcar(template, mbs, road: dict[str, RoadInput]) -> ExudynVehicle:
     wheel_nodes, struts = [], []
     for j, (side, x) in enumerate((("left", template.b), ("right", -template.b))):
         n_w = mbs.AddNode(Node1D(referenceCoordinates=[0.0]))
-        o_w = mbs.AddObject(ObjectMass1D(nodeNumber=n_w, physicsMass=template.m,
+        o_w = mbs.AddObject(ObjectMass1D(nodeNumber=n_w, mass=template.m,
                                          referencePosition=[x, h_wheel, 0.0], referenceRotation=_ROT_Y))
         wheel_nodes.append(n_w)
         m_wc = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=n_w, coordinate=0))
@@ -157,6 +157,43 @@ def build_halfcar(template, mbs, road: dict[str, RoadInput]) -> ExudynVehicle:
             markerNumbers=[m_bc, m_wp], stiffness=[0.0, 0.0, 0.0], damping=[0.0, 0.0, 0.0],
             springForceUserFunction=_strut_force_function(handle, full,
                                                           template.network.ambient_pressure)))
+    return handle
+
+
+def _vertical_mass(mbs, mass: float, x: float, h: float, g: float):
+    """A Node1D + ObjectMass1D moving along global y, with its weight; returns (node, coord marker)."""
+    n = mbs.AddNode(Node1D(referenceCoordinates=[0.0]))
+    mbs.AddObject(ObjectMass1D(nodeNumber=n, mass=mass, referencePosition=[x, h, 0.0],
+                               referenceRotation=_ROT_Y))
+    m = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=n, coordinate=0))
+    mbs.AddLoad(LoadCoordinate(markerNumber=m, load=-mass * g))
+    return n, m
+
+
+def build_quartercar(template, mbs, road: dict[str, RoadInput]) -> ExudynVehicle:
+    """Build the quarter car (template :class:`QuarterCar`) from coordinate connectors."""
+    g = template.g
+    n_w, m_w = _vertical_mass(mbs, template.m, 0.0, 0.3, g)
+    n_b, m_b = _vertical_mass(mbs, template.M, 0.0, 0.6, g)
+    n_ground = mbs.AddNode(NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
+    m_ground = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=n_ground, coordinate=0))
+    # coordinate connectors apply +f on marker 0 and -f on marker 1, f from (q1 - q0)
+    mbs.AddObject(ObjectConnectorCoordinateSpringDamper(
+        markerNumbers=[m_b, m_w], stiffness=template.ks, damping=0.0,
+        offset=-template.F_spring0[0] / template.ks))
+    mbs.AddObject(ObjectConnectorCoordinateSpringDamper(
+        markerNumbers=[m_ground, m_w], stiffness=template.kt, damping=template.ct,
+        springForceUserFunction=_tyre_force_function(road["wheel"], template.kt, template.ct,
+                                                     float(template.F_tyre0[0]))))
+    handle = ExudynVehicle(mbs, template, road, [(n_w, 0), (n_b, 0)], np.ones(2), -1,
+                           np.zeros(0), np.zeros(0))
+    add_fluid_network(mbs, template, handle)
+    column = np.zeros(template.network.n_states)
+    column[:template.network.n_nodes] = template.network.G[:, 0]
+    strut = _strut_force_function(handle, column, template.network.ambient_pressure)
+    mbs.AddObject(ObjectConnectorCoordinateSpringDamper(
+        markerNumbers=[m_b, m_w], stiffness=0.0, damping=0.0,
+        springForceUserFunction=lambda mbs_, t, i, u, v, k, d, o: strut(mbs_, t, i, u, v, k, d, o)[1]))
     return handle
 
 

@@ -77,6 +77,10 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "gas_index": Spec("float", "1", None, "ge1", doc="polytropic index n of the dynamics"),
         "charge": Spec("choice", default="isothermal", choices=("isothermal", "adiabatic"),
                        doc="rule giving the gas volume at the mean pressure from the precharge"),
+        "law": Spec("choice", default="polytropic", choices=("polytropic", "linear"),
+                    doc="gas law: polytropic p V^n = const, or linear (compliance frozen at p_m)"),
+        "min_gas_fraction": Spec("float", "1", 0.05, "unit",
+                                 doc="gas volume / precharge volume below which a run stops"),
     },
     "valves": {
         "cylinder_resistance": _f("Pa s/m^3", doc="linear loss R of each cylinder damper valve"),
@@ -104,8 +108,12 @@ SCHEMA: dict[str, dict[str, Spec]] = {
     },
     "simulation": {
         "step_size": _f("s", 1e-3, doc="time step of the implicit solver"),
+        "fine_step": _f("s", 1e-4, doc="time step while the road input changes and just after"),
+        "fine_window": _f("s", 0.05, "nonneg",
+                          doc="time after each road event still integrated with fine_step"),
         "output_step": _f("s", 1e-3, doc="sampling interval of the recorded response"),
         "t_end": _f("s", 2.0, doc="default simulated time"),
+        "pressure_limit": _f("Pa", 2e8, doc="sanity bound: a pressure beyond it stops the run"),
     },
 }
 
@@ -248,6 +256,8 @@ def _check_value(name: str, raw, spec: Spec):
         return None, f"{name} = {raw!r}{unit}: must not be negative"
     if spec.check == "ge1" and value < 1:
         return None, f"{name} = {raw!r}: must be at least 1"
+    if spec.check == "unit" and not 0 <= value < 1:
+        return None, f"{name} = {raw!r}: must be in [0, 1)"
     return value, None
 
 
@@ -271,10 +281,18 @@ def _cross_checks(p: dict) -> list[str]:
         problems.append(
             f"fluid.vapour_pressure = {fluid['vapour_pressure']:g} Pa must be below "
             f"fluid.mean_pressure = {fluid['mean_pressure']:g} Pa")
+    if cyl["travel_limit"] >= cyl["dead_length"]:
+        problems.append(
+            f"cylinder.travel_limit = {cyl['travel_limit']:g} m must be below "
+            f"cylinder.dead_length = {cyl['dead_length']:g} m (a chamber would vanish)")
     sim = p["simulation"]
     if sim["output_step"] < sim["step_size"] * (1 - 1e-9):
         problems.append(
             f"simulation.output_step = {sim['output_step']:g} s is smaller than "
+            f"simulation.step_size = {sim['step_size']:g} s")
+    if sim["fine_step"] > sim["step_size"] * (1 + 1e-9):
+        problems.append(
+            f"simulation.fine_step = {sim['fine_step']:g} s is larger than "
             f"simulation.step_size = {sim['step_size']:g} s")
     return problems
 

@@ -137,7 +137,8 @@ class Ramp(RoadInput):
 
     @property
     def events(self):
-        return [(self.t0, self.t0 + min(self.duration, 0.01))]
+        # only the two kinks excite the fast fluid modes
+        return [(self.t0, self.t0), (self.t0 + self.duration, self.t0 + self.duration)]
 
 
 class TabulatedProfile(RoadInput):

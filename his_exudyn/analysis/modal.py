@@ -43,6 +43,11 @@ class Mode:
     participation: dict[str, float] = field(default_factory=dict)  # energy fractions
     states: list[str] = field(default_factory=list)  # dominant states (fluid modes)
     vector: np.ndarray | None = None        # full right eigenvector (SI state order)
+    # additions (all optional): a named mode whose pair split into real poles; the circuit
+    # of a conserved quantity; where the mode's energy lives (fractions summing to 1)
+    overdamped: bool = False
+    circuit: str | None = None
+    energy: dict[str, float] = field(default_factory=dict)
 
     @property
     def is_oscillatory(self) -> bool:
@@ -89,6 +94,12 @@ class Mode:
             d["participation"] = dict(self.participation)
         if self.states:
             d["states"] = list(self.states)
+        if self.overdamped:
+            d["overdamped"] = True
+        if self.circuit is not None:
+            d["circuit"] = self.circuit
+        if self.energy:
+            d["energy"] = dict(self.energy)
         return d
 
 
@@ -107,6 +118,8 @@ class ModalResult:
     states: list[str]
     method: str = "lumped"
     info: dict = field(default_factory=dict)
+    #: the linear model the modes came from (lumped method), for sensitivities and FRFs
+    linear_model: object = field(default=None, repr=False, compare=False)
 
     def mode(self, name: str) -> Mode:
         for m in self.modes:

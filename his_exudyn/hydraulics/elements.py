@@ -92,6 +92,8 @@ class Accumulator:
     (V_m = V0 (p0/p_m)^(1/n)).  The dynamics use ``gas_index`` n from that state:
     ``V(p) = V_m (p_m/p)^(1/n)``, compliance ``V/(n p)``.  Oil in the accumulator is taken as
     incompressible.  Below p0 the diaphragm bottoms (no oil left): reported at run time.
+    ``law`` "polytropic" (default) or "linear": the gas compliance frozen at its mean-pressure
+    value V_m/(n p_m) (the small-amplitude limit, useful for symmetry and linearity checks).
     """
 
     name: str
@@ -100,6 +102,7 @@ class Accumulator:
     gas_index: float = 1.4
     charge: str = "isothermal"
     volume: float = 0.0  # oil volume lumped at this node besides the gas (e.g. fittings)
+    law: str = "polytropic"
 
     def __post_init__(self):
         owner = f"accumulator {self.name}"
@@ -110,6 +113,8 @@ class Accumulator:
             raise ParameterError(f"{owner}: gas_index = {self.gas_index!r} must be at least 1")
         if self.charge not in ("isothermal", "adiabatic"):
             raise ParameterError(f"{owner}: charge = {self.charge!r} must be 'isothermal' or 'adiabatic'")
+        if self.law not in ("polytropic", "linear"):
+            raise ParameterError(f"{owner}: law = {self.law!r} must be 'polytropic' or 'linear'")
 
     def gas_volume_at(self, mean_pressure: float) -> float:
         """Gas volume [m^3] at the mean system pressure, from the precharge and charge rule."""

@@ -130,6 +130,7 @@ class FluidNetwork:
         self.acc_Vm = np.array([a.gas_volume_at(self.mean_pressure) for _, a in accs])
         self.acc_p0 = np.array([a.precharge_pressure for _, a in accs])
         self.acc_V0 = np.array([a.precharge_volume for _, a in accs])
+        self.acc_linear = np.array([a.law == "linear" for _, a in accs], bool)
         # valves
         self.valves = [v for _, _, v in valves]
         self.Ev = np.zeros((nv, nn))
@@ -167,7 +168,22 @@ class FluidNetwork:
     def gas_volume(self, p_acc: np.ndarray) -> np.ndarray:
         """Accumulator gas volumes [m^3] at accumulator pressures p_acc [Pa]."""
         p = np.maximum(p_acc, 1e-3 * self.mean_pressure)
-        return self.acc_Vm * (self.mean_pressure / p) ** (1.0 / self.acc_n)
+        V = self.acc_Vm * (self.mean_pressure / p) ** (1.0 / self.acc_n)
+        if self.acc_linear.any():
+            lin = self.acc_Vm * (1.0 - (p_acc - self.mean_pressure) / (self.acc_n * self.mean_pressure))
+            V = np.where(self.acc_linear, lin, V)
+        return V
+
+    def _gas_compliance(self, pa):
+        """dV_gas/dp (sign reversed) [m^3/Pa] and its pressure derivative."""
+        n, pm = self.acc_n, self.mean_pressure
+        V = self.gas_volume(pa)
+        C = V / (n * pa)
+        Cp = -(1.0 + 1.0 / n) * V / (n * pa ** 2)
+        if self.acc_linear.any():
+            C = np.where(self.acc_linear, self.acc_Vm / (n * pm), C)
+            Cp = np.where(self.acc_linear, 0.0, Cp)
+        return C, Cp
 
     def oil_volume(self, z: np.ndarray) -> np.ndarray:
         """Oil volume per node [m^3] for compliance (dead volumes unless volume coupling)."""
@@ -179,8 +195,7 @@ class FluidNetwork:
         """C = dm/dp [m^3/Pa] per node."""
         C = self.oil_volume(z) / self.fluid.beta(p)
         if len(self.acc_idx):
-            pa = p[self.acc_idx]
-            C[self.acc_idx] += self.gas_volume(pa) / (self.acc_n * pa)
+            C[self.acc_idx] += self._gas_compliance(p[self.acc_idx])[0]
         return C
 
     def valve_flow(self, dp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -220,9 +235,7 @@ class FluidNetwork:
         Vo = self.oil_volume(z)
         Cp = -Vo * self.fluid.dbeta_dp(p) / beta ** 2
         if len(self.acc_idx):
-            pa = p[self.acc_idx]
-            n = self.acc_n
-            Cp[self.acc_idx] += -(1.0 + 1.0 / n) * self.gas_volume(pa) / (n * pa ** 2)
+            Cp[self.acc_idx] += self._gas_compliance(p[self.acc_idx])[1]
         J = np.zeros((nn + ne, nn + ne))
         Jpp = -(self.EvT * dQv) @ self.Ev
         if self.any_coupled:

@@ -38,7 +38,7 @@ def roll_resistant_circuit(name: str, upper_strut: str, lower_strut: str, short_
     return Circuit(name, [
         short_chamber, Junction("short_end"), Junction("junction"), Junction("long_end"), long_chamber,
         Accumulator("accumulator", acc["precharge_pressure"], acc["precharge_volume"],
-                    acc["gas_index"], acc["charge"]),
+                    acc["gas_index"], acc["charge"], law=acc["law"]),
         DamperValve("valve_short", short_chamber.name, "short_end", valves["cylinder_resistance"],
                     valves["cylinder_quadratic"]),
         Pipe("pipe_short", "short_end", "junction", pipes["diameter"], pipes["length_short"], n),

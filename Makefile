@@ -1,0 +1,30 @@
+# Set-up and main jobs.  `make run` and `make test` create a local virtual environment in
+# .venv on first use (Python 3.11+ with venv and pip), then do the work.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+OUT ?= out
+
+.PHONY: run test bench validate clean
+
+$(BIN)/his-exudyn: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[test]"
+	@touch $@
+
+# Main job: reproduce the paper's Table 1 with figures into $(OUT)/table1
+run: $(BIN)/his-exudyn
+	$(BIN)/his-exudyn table1 --out $(OUT)/table1
+
+test: $(BIN)/his-exudyn
+	$(BIN)/python -m pytest
+
+bench: $(BIN)/his-exudyn
+	$(BIN)/python bench/run_all.py
+
+validate: $(BIN)/his-exudyn
+	$(BIN)/python validation/mesh_convergence.py --out $(OUT)/validation
+
+clean:
+	rm -rf $(VENV) $(OUT) .pytest_cache

@@ -1,0 +1,259 @@
+"""Free-vibration analysis of the linearised mechanical + fluid system: every eigenvalue,
+classification into multibody and fluid modes, Table-1 style mode shapes.
+
+Method (``analyse``):
+
+1. Conserved quantities.  Each closed circuit conserves its oil, ``W_c X = const``
+   (:func:`~his_exudyn.analysis.linearize.conservation_matrix`), which puts one zero
+   eigenvalue per circuit into ``A``.  When ``W A = 0`` holds (checked), every eigenvector of
+   a non-zero eigenvalue lies in the null space of ``W`` (``v = A v / lambda``), which ``A``
+   maps into itself; the eigen-decomposition is done on ``A`` restricted to it, so the zeros
+   never mix with the modes.  The conserved quantities are reported as kind "conserved" with
+   their circuit and the static state change per m^3 of oil added.
+2. Energy split.  For an eigenvector (SI) the cycle-mean energies are, up to a common factor,
+   mechanical kinetic ``qd^H M qd``, mechanical potential ``q^H K q`` (springs and tyres, the
+   template's stiffness), fluid potential ``sum C_i |p_i|^2`` (oil and gas compliance) and
+   fluid kinetic ``sum I_e |Q_e|^2`` (oil inertance in the pipes).  A mode is
+   multibody-dominated when the masses of the mechanism carry most of its kinetic energy
+   (``T_mech > T_fluid``) and mechanical motion holds at least 5 % of its energy (rules out the
+   valve-chamber relaxation poles, where almost nothing moves).  Pipe (water-hammer) modes
+   keep most kinetic energy in the oil.
+3. Names.  The mechanical part ``q`` is expanded in the template's ``mode_patterns``; the share
+   of each pattern is its part of the mechanical kinetic energy ``|c_k|^2 p_k^T M p_k``
+   (diagonal terms, normalised).  Names go greedily to the (mode, pattern) pair of highest
+   share, each pattern to at most one mode, so asymmetric (mixed) models still get every name
+   with their participation figures.  A named mode that is a real pole (its pair split) is
+   kept, kind "real", ``overdamped=True``.
+4. Shapes: mechanical DOFs divided by the pattern's reference DOF (true complex ratios; the
+   paper's printed convention via :func:`~his_exudyn.analysis.modal.paper_convention`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import HisError
+from ..params import Params
+from ..vehicles.base import VehicleTemplate
+from .linearize import LinearModel, conservation_matrix, linearize
+from .modal import Mode, ModalResult
+
+#: |W A| / (|W| |A|) below which a circuit's oil content counts as conserved
+CONSERVED_TOL = 1e-8
+#: mechanical share of the energy below which a mode is fluid whatever its kinetic energy
+MIN_MECHANICAL_SHARE = 0.05
+#: |Im| / |lambda| below which a pole is real
+REAL_TOL = 1e-9
+
+
+def vehicle_from(params_or_vehicle) -> VehicleTemplate:
+    """A vehicle template from a template, a :class:`Params` or None (the default file)."""
+    if isinstance(params_or_vehicle, VehicleTemplate):
+        return params_or_vehicle
+    from ..vehicles import HalfCarRollPlane
+    if params_or_vehicle is None:
+        from ..params import load
+        params_or_vehicle = load()
+    if isinstance(params_or_vehicle, Params):
+        return HalfCarRollPlane(params_or_vehicle)
+    raise TypeError(f"expected a VehicleTemplate or Params, got {type(params_or_vehicle).__name__}")
+
+
+def compute_modes(params_or_vehicle=None, *, path: str = "analytic") -> ModalResult:
+    """Modes of the linearised model of a vehicle (or of the half-car built from ``Params``).
+
+    path "analytic" (exact Jacobian) or "exudyn" (differences through the Exudyn model).
+    """
+    return analyse(linearize(vehicle_from(params_or_vehicle), path))
+
+
+# ---------------------------------------------------------------- helpers
+def _null_space(W: np.ndarray) -> np.ndarray:
+    """Orthonormal basis of the null space of W (rows independent)."""
+    _, _, Vt = np.linalg.svd(W)
+    return Vt[W.shape[0]:].T
+
+
+class _Energy:
+    """Cycle-mean energy split of SI state vectors (see module docstring, step 2)."""
+
+    def __init__(self, model: LinearModel):
+        v, net, n = model.vehicle, model.vehicle.network, model.n_dof
+        self.n, self.nn = n, net.n_nodes
+        self.M = v.mass_matrix()
+        F = net.strut_forces(net.equilibrium_state())
+        zeros = np.zeros(n)
+        Kq = v.applied_forces_jacobian(zeros, zeros, np.zeros(len(v.wheels)),
+                                       np.zeros(len(v.wheels)), F)[0]
+        self.K = -(Kq + Kq.T) / 2.0  # springs and tyres only: hydraulic forces act via p
+        z, _ = v.strut_kinematics(zeros, zeros)
+        self.C = net.compliance(net.equilibrium_state()[:net.n_nodes], z)
+        self.I = net.eI
+
+    def parts(self, x: np.ndarray) -> dict[str, float]:
+        n, nn = self.n, self.nn
+        q, qd, p, Q = x[:n], x[n:2 * n], x[2 * n:2 * n + nn], x[2 * n + nn:]
+        e = {"mechanical_kinetic": float(np.real(qd.conj() @ self.M @ qd)),
+             "mechanical_potential": max(float(np.real(q.conj() @ self.K @ q)), 0.0),
+             "fluid_potential": float(self.C @ np.abs(p) ** 2),
+             "fluid_kinetic": float(self.I @ np.abs(Q) ** 2)}
+        total = sum(e.values()) or 1.0
+        return {k: val / total for k, val in e.items()}
+
+    def per_state(self, x: np.ndarray) -> np.ndarray:
+        """Fluid energy per fluid state (unnormalised)."""
+        nn = self.nn
+        xf = x[2 * self.n:]
+        return np.r_[self.C * np.abs(xf[:nn]) ** 2, self.I * np.abs(xf[nn:]) ** 2]
+
+
+def _is_multibody(e: dict[str, float]) -> bool:
+    mech = e["mechanical_kinetic"] + e["mechanical_potential"]
+    return e["mechanical_kinetic"] > e["fluid_kinetic"] and mech >= MIN_MECHANICAL_SHARE
+
+
+def _pattern_shares(q: np.ndarray, P: np.ndarray, names: list[str], M: np.ndarray) -> dict:
+    """Kinetic-energy shares of the patterns (columns of P) in mechanical motion q."""
+    c, *_ = np.linalg.lstsq(P, q, rcond=None)
+    weights = np.abs(c) ** 2 * np.einsum("ij,ij->j", P, M @ P)
+    rest = q - P @ c
+    other = float(np.real(rest.conj() @ M @ rest))
+    total = weights.sum() + other
+    if total <= 0:
+        return {k: 0.0 for k in names}
+    shares = {k: float(w / total) for k, w in zip(names, weights)}
+    if other > 1e-9 * total:
+        shares["other"] = other / total
+    return shares
+
+
+def _shape(q: np.ndarray, dofs: list[str], ref: str, M: np.ndarray):
+    """Shape normalised to DOF ``ref``; falls back to the most energetic DOF if ref is still."""
+    i = dofs.index(ref)
+    weighted = np.abs(q) * np.sqrt(np.diag(M))
+    if abs(q[i]) * np.sqrt(M[i, i]) < 1e-9 * weighted.max():
+        i = int(np.argmax(weighted))
+    # entries below the eigen-solver's resolution (about 1e-15 of the largest motion) are
+    # exactly zero by symmetry; their phase would be noise
+    shape = q / q[i]
+    shape[weighted < 1e-12 * weighted.max()] = 0.0
+    return {d: complex(c) for d, c in zip(dofs, shape)}, dofs[i]
+
+
+def _dominant_states(shares: np.ndarray, labels: list[str], cover: float = 0.8, most: int = 6):
+    order = np.argsort(shares)[::-1]
+    total = shares.sum() or 1.0
+    chosen, acc = [], 0.0
+    for k in order[:most]:
+        chosen.append(k)
+        acc += shares[k] / total
+        if acc >= cover:
+            break
+    return {labels[k]: float(shares[k] / total) for k in chosen}
+
+
+# ---------------------------------------------------------------- the analysis
+def analyse(model: LinearModel, method: str = "lumped") -> ModalResult:
+    """Eigen-analysis, classification and shapes of a linear model (see module docstring)."""
+    vehicle = model.vehicle
+    if vehicle is None:
+        raise HisError("the linear model carries no vehicle template: cannot classify its modes")
+    S = model.scale
+    As = model.scaled()[0]
+    if not np.all(np.isfinite(As)):
+        raise HisError("the state matrix has non-finite entries: check the parameters")
+    W, circuits = conservation_matrix(vehicle)
+    Ws = W * S[None, :]
+    norm_A = np.abs(As).max()
+    residual = np.abs(Ws @ As).max(axis=1) / (np.abs(Ws).max(axis=1) * norm_A)
+    keep = residual <= CONSERVED_TOL
+    Wc, conserved = Ws[keep], [c for c, k in zip(circuits, keep) if k]
+    if len(conserved):
+        T = _null_space(Wc)
+        lam, Vr = np.linalg.eig(T.T @ As @ T)
+        Vs = T @ Vr
+    else:
+        lam, Vs = np.linalg.eig(As)
+    V = Vs * S[:, None]   # SI eigenvectors
+
+    energy = _Energy(model)
+    dofs = list(vehicle.dof_names)
+    n = model.n_dof
+    pattern_names = list(vehicle.mode_patterns)
+    P = np.array([[vehicle.mode_patterns[k][0].get(d, 0.0) for k in pattern_names] for d in dofs],
+                 float).reshape(len(dofs), len(pattern_names))
+
+    # one entry per pair (Im > 0) and per real pole
+    poles = []
+    for k in np.argsort(np.abs(lam)):
+        l = complex(lam[k])
+        real = abs(l.imag) <= REAL_TOL * abs(l)
+        if not real and l.imag < 0:
+            continue
+        x = V[:, k].real.astype(complex) if real else V[:, k]
+        poles.append((complex(l.real, 0.0) if real else l, x))
+
+    mb, fluid = [], []
+    for l, x in poles:
+        e = energy.parts(x)
+        (mb if _is_multibody(e) else fluid).append((l, x, e))
+
+    shares = [_pattern_shares(x[:n], P, pattern_names, energy.M) if pattern_names else {}
+              for _, x, _ in mb]
+    names: list[str | None] = [None] * len(mb)
+    free = set(pattern_names)
+    while free:
+        best = max(((s.get(k, 0.0), i, k) for i, s in enumerate(shares) if names[i] is None
+                    for k in free), default=None)
+        if best is None or best[0] <= 0.0:
+            break
+        names[best[1]] = best[2]
+        free.discard(best[2])
+
+    modes_named, modes_other = [], []
+    for (l, x, e), s, name in zip(mb, shares, names):
+        real = l.imag == 0.0
+        ref = vehicle.mode_patterns[name][1] if name else dofs[
+            int(np.argmax(np.abs(x[:n]) * np.sqrt(np.diag(energy.M))))]
+        shape, ref = _shape(x[:n], dofs, ref, energy.M)
+        m = Mode(eigenvalue=l, name=name, kind="real" if real else "multibody", shape=shape,
+                 reference=ref, participation=s, vector=x, overdamped=bool(real and name),
+                 energy=e)
+        (modes_named if name else modes_other).append(m)
+    modes_named.sort(key=lambda m: pattern_names.index(m.name))
+
+    labels_f = list(model.states[2 * n:])
+    osc, real_poles = [], []
+    for l, x, e in fluid:
+        part = _dominant_states(energy.per_state(x), labels_f)
+        m = Mode(eigenvalue=l, kind="real" if l.imag == 0.0 else "fluid", states=list(part),
+                 participation=part, vector=x, energy=e)
+        (real_poles if l.imag == 0.0 else osc).append(m)
+    osc.sort(key=lambda m: m.f_n_hz)
+    real_poles.sort(key=lambda m: abs(m.eigenvalue))
+
+    conserved_modes = []
+    if conserved:
+        # static state change per m^3 of oil added to circuit c: A v = 0, W v = e_c
+        rhs = np.zeros((len(As) + len(conserved), len(conserved)))
+        rhs[len(As):] = np.eye(len(conserved))
+        vs, *_ = np.linalg.lstsq(np.vstack((As, Wc)), rhs, rcond=None)
+        for j, c in enumerate(conserved):
+            x = vs[:, j] * S
+            circuit_states = [lbl for lbl, node in zip(labels_f, vehicle.network.nodes)
+                              if node.circuit == c]
+            conserved_modes.append(Mode(eigenvalue=0j, name=f"oil_{c}", kind="conserved",
+                                        states=circuit_states, vector=x, circuit=c))
+
+    eigenvalues = np.concatenate((np.zeros(len(conserved), complex), lam[np.argsort(np.abs(lam))]))
+    info = {"states": model.n_states, "mechanical_states": 2 * n,
+            "fluid_states": model.n_states - 2 * n, "jacobian": model.method,
+            "conserved": conserved,
+            "unassigned": [k for k in pattern_names if k in free]}
+    params = getattr(vehicle, "params", None)
+    if params is not None:
+        info["parameters"] = params.source
+    return ModalResult(modes=modes_named + modes_other,
+                       fluid_modes=osc + real_poles + conserved_modes,
+                       eigenvalues=eigenvalues, states=list(model.states), method=method,
+                       info=info, linear_model=model)

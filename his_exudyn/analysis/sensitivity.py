@@ -1,0 +1,168 @@
+"""Design sensitivities of the multibody modes to every scalar parameter of the file.
+
+For a simple eigenvalue ``lambda`` of ``A`` with right eigenvector ``v`` and left eigenvector
+``w`` (``w^H A = lambda w^H``), first-order perturbation theory gives
+
+    d lambda / dp = w^H (dA/dp) v / (w^H v),
+
+so one eigen-decomposition serves every parameter and no mode has to be tracked through a
+re-analysis.  ``dA/dp`` is the central difference of the assembled state matrix (the exact
+analytic Jacobian, rebuilt from the perturbed parameter set at its own static equilibrium):
+A is a smooth, mostly rational function of the parameters, so a relative step of 1e-5 leaves
+errors near 1e-10.  From ``d lambda`` follow
+
+    d|lambda| = Re(conj(lambda) d lambda) / |lambda|,   f_n = |lambda| / 2 pi,
+    d zeta = -d Re(lambda) / |lambda| + Re(lambda) d|lambda| / |lambda|^2,
+
+and the elasticities ``d ln y / d ln p = (p / y) dy/dp`` that rank the parameters: an
+elasticity of 0.5 means 1 % more of the parameter gives 0.5 % more of the quantity.
+Parameters whose value is 0 have no elasticity and are listed as skipped.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+from ..errors import HisError, ParameterError
+from ..params import SCHEMA, Params
+from .linearize import analytic_jacobian
+from .modal import ModalResult
+from .modes import analyse, vehicle_from
+from .linearize import linearize
+
+#: relative parameter step of the dA/dp differences
+REL_STEP = 1e-5
+
+
+@dataclass
+class ParameterSensitivity:
+    """Derivatives of one mode's eigenvalue, f_n [Hz] and zeta w.r.t. one parameter (SI)."""
+
+    parameter: str
+    value: float
+    unit: str
+    dlambda: complex          # [1/s per unit of the parameter]
+    df_n: float               # [Hz per unit]
+    dzeta: float              # [1 per unit]
+    e_f_n: float              # d ln f_n / d ln p
+    e_zeta: float             # d ln zeta / d ln p
+    e_lambda: complex         # (p / lambda) d lambda / dp
+
+    @property
+    def strength(self) -> float:
+        """Ranking key: the larger elasticity of frequency and damping ratio."""
+        return max(abs(self.e_f_n), abs(self.e_zeta))
+
+    def to_json_dict(self) -> dict:
+        return {"parameter": self.parameter, "value": self.value, "unit": self.unit,
+                "dlambda_dp": [self.dlambda.real, self.dlambda.imag],
+                "df_n_dp": self.df_n, "dzeta_dp": self.dzeta,
+                "elasticity_f_n": self.e_f_n, "elasticity_zeta": self.e_zeta,
+                "elasticity_lambda": [self.e_lambda.real, self.e_lambda.imag]}
+
+
+@dataclass
+class SensitivityResult:
+    """Per mode (by name), one :class:`ParameterSensitivity` per differentiated parameter."""
+
+    modes: dict[str, list[ParameterSensitivity]]
+    eigenvalues: dict[str, complex]
+    skipped: dict[str, str] = field(default_factory=dict)   # parameter -> reason
+
+    def get(self, mode: str, parameter: str) -> ParameterSensitivity:
+        for s in self.modes[mode]:
+            if s.parameter == parameter:
+                return s
+        raise KeyError(f"no sensitivity of {mode} to {parameter}")
+
+    def ranked(self, mode: str, by: str = "strength") -> list[ParameterSensitivity]:
+        """Parameters of ``mode`` ordered by |elasticity| (by "strength", "e_zeta", "e_f_n")."""
+        key = (lambda s: s.strength) if by == "strength" else (lambda s: abs(getattr(s, by)))
+        return sorted(self.modes[mode], key=key, reverse=True)
+
+    def to_json_dict(self) -> dict:
+        return {"modes": {m: [s.to_json_dict() for s in self.ranked(m)] for m in self.modes},
+                "skipped": dict(self.skipped)}
+
+
+def _unit(dotted: str) -> str:
+    section, key = dotted.split(".")
+    dim = SCHEMA.get(section, {}).get(key)
+    return "" if dim is None or dim.dim == "1" else dim.dim
+
+
+def _scaled_A(vehicle, S: np.ndarray) -> np.ndarray:
+    A = analytic_jacobian(vehicle)[0]
+    return A * S[None, :] / S[:, None]
+
+
+def sensitivities(params: Params, keys: Sequence[str] | None = None,
+                  factory: Callable[[Params], object] | None = None,
+                  result: ModalResult | None = None, rel_step: float = REL_STEP) -> SensitivityResult:
+    """Sensitivities of every multibody mode of the model built from ``params``.
+
+    keys: dotted parameter names (default ``params.scalar_keys()``); factory: builds the
+    vehicle template from a parameter set (default: the half-car); result: the modes of the
+    unperturbed model, if already computed.
+    """
+    factory = factory or vehicle_from
+    vehicle = factory(params)
+    if result is None or result.linear_model is None:
+        result = analyse(linearize(vehicle))
+    model = result.linear_model
+    S = model.scale
+    As = model.scaled()[0]
+    lam, V = np.linalg.eig(As)
+    try:
+        Winv = np.linalg.inv(V)   # rows: left eigenvectors with w^H v = 1
+    except np.linalg.LinAlgError:
+        raise HisError("the state matrix is defective (repeated eigenvalues): "
+                       "sensitivities are not defined") from None
+    targets = {}
+    for i, m in enumerate(result.modes):
+        name = m.name or f"mode{i + 1}"
+        k = int(np.argmin(np.abs(lam - m.eigenvalue)))
+        targets[name] = (k, complex(lam[k]) if m.eigenvalue.imag != 0 else complex(lam[k].real, 0))
+
+    keys = list(params.scalar_keys() if keys is None else keys)
+    out = {name: [] for name in targets}
+    skipped = {}
+    for key in keys:
+        p = float(params.get(key))
+        if p == 0.0:
+            skipped[key] = "value 0: no elasticity"
+            continue
+        h = rel_step * abs(p)
+        sides = []
+        for sgn in (+1.0, -1.0):
+            try:
+                sides.append((sgn, _scaled_A(factory(params.replace({key: p + sgn * h})), S)))
+            except ParameterError:
+                pass   # at a bound of its range: one-sided difference
+        if not sides:
+            skipped[key] = "cannot be perturbed within its valid range"
+            continue
+        if len(sides) == 2:
+            dA = (sides[0][1] - sides[1][1]) / (2 * h)
+        else:
+            dA = sides[0][0] * (sides[0][1] - As) / h
+        if dA.shape != As.shape:
+            skipped[key] = "changes the number of states"
+            continue
+        for name, (k, l) in targets.items():
+            dl = complex(Winv[k] @ dA @ V[:, k])
+            if l.imag == 0:
+                dl = complex(dl.real, 0.0)
+            a = abs(l)
+            da = (l.conjugate() * dl).real / a
+            zeta = -l.real / a
+            dz = -dl.real / a + l.real * da / a ** 2
+            out[name].append(ParameterSensitivity(
+                parameter=key, value=p, unit=_unit(key), dlambda=dl, df_n=da / (2 * math.pi),
+                dzeta=dz, e_f_n=p * da / a, e_zeta=p * dz / zeta if zeta != 0 else 0.0,
+                e_lambda=p * dl / l))
+    return SensitivityResult(out, {n: l for n, (_, l) in targets.items()}, skipped)

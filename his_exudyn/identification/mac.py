@@ -1,0 +1,110 @@
+"""Modal assurance criterion (MAC) of complex shapes and pairing with reference modes.
+
+``MAC(a, b) = |a^H b|^2 / ((a^H a)(b^H b))``: 1 for shapes equal up to a complex factor, 0 for
+orthogonal ones.  :func:`pair_modes` matches identified modes to reference modes (e.g. from an
+eigen-analysis: any objects with ``.eigenvalue`` and a ``.shape`` dict) by MAC and pole distance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ..errors import HisError
+
+
+def _vector(phi, channels: Sequence[str] | None, label: str) -> np.ndarray:
+    if isinstance(phi, Mapping):
+        keys = list(phi) if channels is None else list(channels)
+        missing = [c for c in keys if c not in phi]
+        if missing:
+            raise HisError(f"{label} shape has no channel '{missing[0]}'")
+        v = np.array([complex(phi[c]) for c in keys])
+    else:
+        v = np.asarray(phi, dtype=complex).ravel()
+    return v
+
+
+def mac(phi1, phi2, channels: Sequence[str] | None = None) -> float:
+    """MAC of two complex shapes (arrays, or dicts compared over ``channels`` /phi1's keys)."""
+    if channels is None and isinstance(phi1, Mapping):
+        channels = list(phi1)
+    a, b = _vector(phi1, channels, "first"), _vector(phi2, channels, "second")
+    if a.shape != b.shape:
+        raise HisError(f"MAC of shapes of different length ({a.size} and {b.size})")
+    na, nb = np.vdot(a, a).real, np.vdot(b, b).real
+    if na == 0 or nb == 0:
+        raise HisError("MAC is undefined for a zero shape vector")
+    return float(abs(np.vdot(a, b)) ** 2 / (na * nb))
+
+
+def mac_matrix(shapes_a: Sequence, shapes_b: Sequence,
+               channels: Sequence[str] | None = None) -> np.ndarray:
+    """MAC of every shape in ``shapes_a`` against every one in ``shapes_b``."""
+    return np.array([[mac(a, b, channels) for b in shapes_b] for a in shapes_a])
+
+
+@dataclass(frozen=True)
+class ModePair:
+    """An identified mode, the reference mode it matches, their MAC and |dlambda|/|lambda_ref|."""
+
+    identified: Any
+    reference: Any
+    mac: float
+    eigenvalue_error: float
+
+
+def _upper(eigenvalue, shape):
+    """The Im >= 0 member of a pole and its shape (the conjugate pole has the conjugate shape)."""
+    lam = complex(eigenvalue)
+    if lam.imag < 0:
+        return lam.conjugate(), {k: complex(v).conjugate() for k, v in shape.items()}
+    return lam, dict(shape)
+
+
+def pair_modes(identified, reference: Sequence, channels: Sequence[str] | None = None,
+               pole_weight: float = 1.0, min_mac: float = 0.0) -> list[ModePair]:
+    """Pair identified modes with reference modes, one-to-one.
+
+    ``identified`` is an :class:`IdentificationResult` or a sequence of modes; ``reference``
+    items need ``.eigenvalue`` (either member of the pair) and ``.shape`` (dict channel ->
+    complex).  The assignment minimises the sum of ``(1 - MAC) + pole_weight *
+    |dlambda|/|lambda_ref|`` (Hungarian algorithm); pairs with MAC below ``min_mac`` are left
+    out.  Returns the pairs in reference order.
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    modes = list(getattr(identified, "modes", identified))
+    if channels is None:
+        channels = getattr(identified, "channels", None) or (list(modes[0].shape) if modes else [])
+    channels = list(channels)
+    refs = list(reference)
+    if not modes or not refs:
+        return []
+    for j, r in enumerate(refs):
+        if not hasattr(r, "eigenvalue") or not hasattr(r, "shape"):
+            raise HisError(f"reference mode {j} has no .eigenvalue or .shape")
+    ups = [_upper(r.eigenvalue, r.shape) for r in refs]
+    macs = np.zeros((len(modes), len(refs)))
+    errs = np.zeros_like(macs)
+    for i, m in enumerate(modes):
+        lam_i, shp_i = _upper(m.eigenvalue, m.shape)
+        for j, (lam_j, shp_j) in enumerate(ups):
+            macs[i, j] = mac(shp_i, shp_j, channels)
+            errs[i, j] = abs(lam_i - lam_j) / abs(lam_j) if lam_j != 0 else abs(lam_i - lam_j)
+    rows, cols = linear_sum_assignment((1 - macs) + pole_weight * errs)
+    order = np.argsort(cols)  # reference order
+    return [ModePair(modes[rows[k]], refs[cols[k]], float(macs[rows[k], cols[k]]),
+                     float(errs[rows[k], cols[k]]))
+            for k in order if macs[rows[k], cols[k]] >= min_mac]
+
+
+def name_modes(result, reference: Sequence, channels: Sequence[str] | None = None,
+               min_mac: float = 0.5):
+    """A copy of ``result`` whose modes take the ``.name`` of the reference mode they pair with."""
+    pairs = pair_modes(result, reference, channels, min_mac=min_mac)
+    index = {id(m): i for i, m in enumerate(result.modes)}
+    names = {index[id(p.identified)]: getattr(p.reference, "name", None) for p in pairs}
+    return result.with_names({i: n for i, n in names.items() if n is not None})

@@ -1,0 +1,1 @@
+"""Reports: figures, tables (Markdown, CSV, JSON)."""

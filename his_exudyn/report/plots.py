@@ -1,0 +1,52 @@
+"""Figures.  matplotlib is imported inside each function (Agg backend): importing it costs
+about 0.8 s, which commands that do not plot should not pay."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..fileio import save_figure
+
+
+def pyplot():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def plot_response(resp, path: str | Path, title: str = "") -> Path:
+    """Displacements and roll like the paper's Fig. 3/4, plus chamber and accumulator pressures."""
+    plt = pyplot()
+    t = resp.t
+    fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
+    ax = axes[0]
+    for name, style in (("y_wl", "-"), ("y_wr", "--"), ("y_v", "-")):
+        ax.plot(t, resp[name] * 1e3, style, label=name)
+    ax.set_ylabel("displacement [mm]")
+    ax2 = ax.twinx()
+    ax2.plot(t, np.degrees(resp["theta"]), "k:", label="theta")
+    ax2.set_ylabel("roll theta [deg]")
+    lines = ax.get_lines() + ax2.get_lines()
+    ax.legend(lines, [l.get_label() for l in lines], loc="best", fontsize=8)
+    ax.set_title(title or "response from static equilibrium")
+    ax.grid(True, alpha=0.3)
+    chambers = [n for n in resp.names if n.startswith("p_") and ".chamber_" in n]
+    for n in chambers:
+        axes[1].plot(t, resp[n] / 1e6, lw=0.8, label=n[2:])
+    axes[1].set_ylabel("chamber pressure [MPa]")
+    axes[1].legend(fontsize=7, ncol=2)
+    axes[1].grid(True, alpha=0.3)
+    accs = [n for n in resp.names if n.startswith("p_") and n.endswith(".accumulator")]
+    for n in accs:
+        axes[2].plot(t, resp[n] / 1e6, label=n[2:])
+    axes[2].set_ylabel("accumulator pressure [MPa]")
+    axes[2].set_xlabel("time t [s]")
+    axes[2].legend(fontsize=8)
+    axes[2].grid(True, alpha=0.3)
+    fig.tight_layout()
+    out = save_figure(fig, path, dpi=110)
+    plt.close(fig)
+    return out

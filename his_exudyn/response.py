@@ -1,0 +1,57 @@
+"""The result of a transient run: time, named channels with units, and run information."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .fileio import write_csv
+
+
+@dataclass
+class Response:
+    """A simulated (or measured) response.
+
+    t [s]; channels: name -> 1-D array (same length as t); units: name -> unit string;
+    info: run information (case, inputs, solver statistics, compute time, warnings).
+    Mechanical channels are displacements from static equilibrium (m, rad), positive up,
+    theta positive when the left side rises.
+    """
+
+    t: np.ndarray
+    channels: dict[str, np.ndarray]
+    units: dict[str, str]
+    info: dict = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.channels[name]
+
+    @property
+    def names(self) -> list[str]:
+        return list(self.channels)
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write ``t,<channels...>`` with full precision (atomically)."""
+        names = self.names
+        cols = np.column_stack([self.t] + [self.channels[n] for n in names])
+        return write_csv(path, ["t"] + names, cols.tolist())
+
+    def record(self, channels=("y_wl", "y_wr", "y_v", "theta"), t_start: float | None = None,
+               t_end: float | None = None):
+        """An identification :class:`~his_exudyn.identification.record.Record` of ``channels``."""
+        from .identification.record import Record
+        data = np.column_stack([self.channels[c] for c in channels])
+        rec = Record(self.t.copy(), data, list(channels), [self.units.get(c, "") for c in channels])
+        if t_start is not None or t_end is not None:
+            rec = rec.window(t_start, t_end)
+        return rec
+
+    def peaks(self, names) -> dict[str, float]:
+        """Signed value of largest magnitude of each channel."""
+        out = {}
+        for n in names:
+            x = self.channels[n]
+            out[n] = float(x[np.argmax(np.abs(x))])
+        return out
