@@ -13,7 +13,6 @@ same for metres and pascals.  Two kinds of user function couple them:
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,7 +22,7 @@ from exudyn.itemInterface import (LoadCoordinate, LoadForceVector, MarkerBodyPos
                                   MarkerNodeCoordinate, NodeGenericODE1, Node1D, NodePointGround,
                                   NodeRigidBody2D, ObjectConnectorCartesianSpringDamper,
                                   ObjectConnectorCoordinateSpringDamper, ObjectGenericODE1,
-                                  ObjectGround, ObjectMass1D, ObjectRigidBody2D, SensorNode)
+                                  ObjectMass1D, ObjectRigidBody2D, SensorNode)
 
 from .road import RoadInput
 

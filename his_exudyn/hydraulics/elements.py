@@ -15,7 +15,7 @@ closed circuit is conserved exactly by the continuous equations.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from ..errors import ParameterError
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from .circuit import Circuit
-from .elements import Accumulator, Chamber, DamperValve, Junction, Pipe
+from .elements import Accumulator, Chamber, DamperValve, Junction
 from .fluid import Fluid
 
 
