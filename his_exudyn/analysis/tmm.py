@@ -42,12 +42,13 @@ from dataclasses import dataclass
 from typing import Iterable, Sequence
 
 import numpy as np
-from scipy.linalg import lu_factor
+from scipy.linalg import LinAlgWarning, lu_factor
 
 from ..errors import HisError, ParameterError
 from ..hydraulics import Chamber, Circuit, DamperValve, Fluid
 from .modal import ModalResult, Mode
-from .transfer import FRICTION_MODELS, PIPE_MODELS, node_compliance, pipe_matrix, valve_resistance
+from .transfer import (FRICTION_MODELS, PIPE_MODELS, node_compliance, pipe_energy, pipe_matrix,
+                       valve_resistance)
 
 __all__ = ["Mechanics", "Region", "TransferModel", "mechanics_of", "tmm_modes"]
 
@@ -200,6 +201,7 @@ class TransferModel:
         self.n_mech, self.n_nodes, self.n_pipes = nm, nn, npipe
         self.N = N = nm + nn + 2 * npipe
         self.pipes = [b for _, b, _ in pipes]
+        self._pipe_labels = [f"{cn}.{b.name}" for _, b, cn in pipes]
         self.node_labels = labels
         self.labels = ((list(self.mech.dof_names) if self.mech else []) + labels
                        + [f"Q_{cn}.{b.name}.{e}" for _, b, cn in pipes for e in ("a", "b")])
@@ -305,7 +307,9 @@ class TransferModel:
         """(arg det A(s) [rad], d log det A / ds)."""
         A = self.matrix(s)
         try:
-            lu, piv = lu_factor(A, check_finite=True)
+            with warnings.catch_warnings():  # an exactly singular A is a root, handled below
+                warnings.simplefilter("ignore", LinAlgWarning)
+                lu, piv = lu_factor(A, check_finite=True)
         except (ValueError, np.linalg.LinAlgError):
             return math.nan, complex(math.nan, math.nan)
         d = np.diag(lu)
@@ -344,6 +348,38 @@ class TransferModel:
         _, _, Vh = np.linalg.svd(self.matrix(s))
         return self.col_scale * Vh[-1].conj()
 
+    def energy(self, s: complex, x: np.ndarray) -> tuple[dict[str, float], dict[str, float]]:
+        """Energy split of a free vibration x (a null vector) at root s.
+
+        Returns (parts, per_state): the cycle-mean energies, up to a common factor and as
+        fractions of their sum, ``mechanical_kinetic`` (|s|^2 q^H M q), ``mechanical_potential``
+        (q^H K q, springs and tyres), ``fluid_potential`` (node compliances C |p|^2 and the
+        pipes' oil along their length) and ``fluid_kinetic`` (oil inertia along the pipes); and
+        the fluid energy per node pressure ``p_<c>.<node>`` and per pipe (``p_<c>.<pipe>``: its
+        compressed oil, ``Q_<c>.<pipe>``: its moving oil).
+        """
+        n, nn = self.n_mech, self.n_nodes
+        q, p = x[:n], x[n:n + nn]
+        parts = {"mechanical_kinetic": 0.0, "mechanical_potential": 0.0}
+        if self.mech:
+            K = 0.5 * (self.mech.K + self.mech.K.T)
+            parts["mechanical_kinetic"] = float(abs(s) ** 2 * np.real(q.conj() @ self.mech.M @ q))
+            parts["mechanical_potential"] = max(float(np.real(q.conj() @ K @ q)), 0.0)
+        per_state = {lbl: float(C * abs(pi) ** 2)
+                     for lbl, C, pi in zip(self.node_labels, self.compliances, p)}
+        kinetic = 0.0
+        for k, (pipe, lbl) in enumerate(zip(self.pipes, self._pipe_labels)):
+            col = self._pipe_cols[0][k]
+            pot, kin = pipe_energy(s, pipe, self.fluid, self.mean_pressure, x[col],
+                                   x[self._pipe_cols[1][k]], self.pipe_model, self.friction,
+                                   self.elements)
+            per_state[f"p_{lbl}"], per_state[f"Q_{lbl}"] = pot, kin
+            kinetic += kin
+        parts["fluid_potential"] = sum(per_state.values()) - kinetic
+        parts["fluid_kinetic"] = kinetic
+        total = sum(parts.values()) or 1.0
+        return {k: v / total for k, v in parts.items()}, per_state
+
     # ------------------------------------------------------------ roots
     def newton(self, s0: complex, known: Iterable[complex] = (), maxit: int = 60,
                tol: float = 1e-13) -> tuple[complex, bool]:
@@ -369,8 +405,9 @@ class TransferModel:
             s += step
             if abs(step) <= tol * max(abs(s), 1.0):
                 break
-        # rounding can stall the last digits: accept a root whose last step was small
-        if not abs(step) <= 1e-9 * max(abs(s), 1.0):
+        # rounding can stall the last digits (a multiple root converges only to about
+        # sqrt(eps)): accept a small last step; the polish restores full accuracy at simple roots
+        if not abs(step) <= 1e-7 * max(abs(s), 1.0):
             return s, False
         for _ in range(2):  # polish without deflation (deflation is exact only at exact roots)
             g = self._eval(s)[1]
@@ -382,10 +419,14 @@ class TransferModel:
     def count_roots(self, region, max_depth: int = 40) -> tuple[int, float]:
         """Zeros of det A inside ``region`` by the argument principle: (count, residual).
 
-        The phase of det A is followed along the boundary with adaptive bisection: a segment is
-        accepted when its phase change is below 0.5 rad and agrees within 0.25 rad with the
-        trapezoidal integral of d(log det)/ds, so a whole turn cannot hide between samples.
-        ``residual`` is the distance of the winding number from an integer.
+        The phase of det A is followed along the boundary with adaptive bisection: a segment
+        [a, b] is accepted when its phase change is below 0.5 rad, agrees within 0.25 rad with
+        the trapezoidal integral of g = d(log det)/ds, and |g| |b - a| < 1 at both ends.  The
+        last condition keeps every segment shorter than its distance to any zero (|g| ~ m/d
+        near a zero of multiplicity m at distance d): without it a double zero close to the
+        middle of a segment (e.g. the conserved-oil zeros at s = 0 below the lower edge) turns
+        the phase by a whole 2 pi between samples and is miscounted.  ``residual`` is the
+        distance of the winding number from an integer.
         """
         region = Region.coerce(region)
         cs = region.corners
@@ -404,7 +445,9 @@ class TransferModel:
     def _segment(self, a, fa, b, fb, depth) -> float:
         d = _wrap(fb[0] - fa[0])
         est = ((fa[1] + fb[1]) * 0.5 * (b - a)).imag
-        if depth <= 0 or (abs(d) < 0.5 and abs(d - est) < 0.25):
+        h = abs(b - a)
+        if depth <= 0 or (abs(d) < 0.5 and abs(d - est) < 0.25
+                          and max(abs(fa[1]), abs(fb[1])) * h < 1.0):
             return d
         m = 0.5 * (a + b)
         fm = self._eval(m)
@@ -421,10 +464,12 @@ class TransferModel:
         roots: list[complex] = []
         from_guesses = 0
 
-        def add(r, ok):
+        def add(r, ok, deflated=False):
+            # a root equal to a known one is a repeat, unless deflated Newton converged to it:
+            # f/(s - r) only vanishes at r if r is a multiple root (e.g. identical circuits)
             if not ok or not region.contains(r):
                 return False
-            if any(abs(r - x) <= 1e-7 * max(abs(r), 1.0) for x in roots):
+            if not deflated and any(abs(r - x) <= 1e-7 * max(abs(r), 1.0) for x in roots):
                 return False
             roots.append(r)
             return True
@@ -450,7 +495,8 @@ class TransferModel:
         for z in starts:
             if sum(rect.contains(r) for r in roots) >= expected:
                 return found
-            found += add(*self.newton(z, known=roots + [r.conjugate() for r in roots]))
+            found += add(*self.newton(z, known=roots + [r.conjugate() for r in roots]),
+                         deflated=True)
         if sum(rect.contains(r) for r in roots) >= expected or depth <= 0:
             return found
         for q in rect.quarters():
@@ -465,69 +511,20 @@ def _mac(a: np.ndarray, b: np.ndarray) -> float:
     return float(abs(np.vdot(a, b)) ** 2 / den) if den > 0 else 0.0
 
 
-def _clean(q: np.ndarray) -> np.ndarray:
-    """Coefficients below 1e-9 of the largest set to 0: a coefficient that symmetry makes zero
-    is rounding noise whose phase would print as a random angle."""
-    q = np.array(q, complex)
-    q[abs(q) < 1e-9 * abs(q).max()] = 0.0
-    return q
+def _shape(q: np.ndarray, dofs: list[str], ref: str | None, M: np.ndarray):
+    """Shape normalised to DOF ``ref`` (default: the DOF of largest kinetic energy).
 
-
-def _lumped_reference(vehicle) -> ModalResult:
-    """Lumped eigen-analysis for starting guesses and mode names.
-
-    Uses :func:`his_exudyn.analysis.modes.compute_modes` when it is available; otherwise a
-    minimal classification of the lumped A matrix: each named pattern of the template takes the
-    oscillatory mode maximising MAC(pattern, q) times the mode's mechanical energy fraction.
+    Coefficients below 1e-9 of the largest motion are set to 0: symmetry makes them zero and
+    their phase would print as noise.
     """
-    try:
-        from .modes import compute_modes
-    except ImportError:
-        compute_modes = None
-    if compute_modes is not None:
-        return compute_modes(vehicle)
-    from .statespace import CoupledStateSpace
-    ss = CoupledStateSpace(vehicle)
-    net = vehicle.network
-    n = vehicle.n_dof
-    A = ss.jacobian(0.0, ss.equilibrium())
-    S = np.r_[np.ones(2 * n), net.scale]     # pressures in MPa, flows in l/s for eig
-    lam, V = np.linalg.eig(A * S[None, :] / S[:, None])
-    V = V * S[:, None]
-    mech = mechanics_of(vehicle)
-    Cn = net.compliance(np.full(net.n_nodes, net.mean_pressure), np.zeros(len(net.struts)))
-    osc = [k for k in range(len(lam)) if lam[k].imag > 1e-9 * abs(lam[k])]
-    frac = {}
-    for k in osc:
-        q, qd, x = V[:n, k], V[n:2 * n, k], V[2 * n:, k]
-        e_m = np.vdot(qd, mech.M @ qd).real + abs(np.vdot(q, mech.K @ q))
-        e_f = np.sum(Cn * abs(x[:net.n_nodes]) ** 2) + np.sum(net.eI * abs(x[net.n_nodes:]) ** 2)
-        frac[k] = e_m / (e_m + e_f)
-    dofs = list(vehicle.dof_names)
-    pairs = []
-    for name, (coeffs, ref) in vehicle.mode_patterns.items():
-        pat = np.array([coeffs.get(d, 0.0) for d in dofs], complex)
-        for k in osc:
-            pairs.append((_mac(pat, V[:n, k]) * frac[k], name, k))
-    modes, used, named = [], set(), set()
-    for score, name, k in sorted(pairs, reverse=True):
-        if name in named or k in used:
-            continue
-        ref = vehicle.mode_patterns[name][1]
-        q = _clean(V[:n, k] / V[dofs.index(ref), k])
-        modes.append(Mode(complex(lam[k]), name, "multibody", dict(zip(dofs, q)), ref))
-        named.add(name), used.add(k)
-    order = list(vehicle.mode_patterns)
-    modes.sort(key=lambda m: order.index(m.name))
-    fluid = [Mode(complex(lam[k]), None, "fluid") for k in osc if k not in used]
-    return ModalResult(modes, fluid, lam, list(ss.labels), "lumped")
-
-
-def _as_vehicle(vehicle_or_params):
-    if hasattr(vehicle_or_params, "network"):
-        return vehicle_or_params
-    from ..vehicles import HalfCarRollPlane
-    return HalfCarRollPlane(vehicle_or_params)
+    weighted = np.abs(q) * np.sqrt(np.diag(M))
+    i = dofs.index(ref) if ref else int(np.argmax(weighted))
+    if weighted[i] < 1e-9 * weighted.max():
+        i = int(np.argmax(weighted))
+    shape = q / q[i]
+    shape[weighted < 1e-9 * weighted.max()] = 0.0
+    shape[i] = 1.0  # exactly, not 1 - 1e-17j
+    return {d: complex(c) for d, c in zip(dofs, shape)}, dofs[i]
 
 
 def tmm_modes(vehicle, lumped: ModalResult | None = None, region=None, *,
@@ -535,27 +532,35 @@ def tmm_modes(vehicle, lumped: ModalResult | None = None, region=None, *,
               elements: int | None = None, guesses: Iterable[complex] | None = None) -> ModalResult:
     """Free-vibration modes by the transfer matrix method (``method="tmm"``).
 
-    vehicle: a template (or a parameter set, read as the half-car); lumped: a lumped
-    :class:`ModalResult` giving starting guesses and the names of the multibody modes (computed
-    if None); region: ``Region`` or (re_min, re_max, im_min, im_max) [1/s], default
-    ``Region.up_to(f_max_hz)``; guesses: override the starting guesses [1/s].
+    vehicle: a template, a :class:`~his_exudyn.params.Params` (read as the half-car) or None
+    (the default file); lumped: the lumped :class:`ModalResult` (starting guesses and names of
+    the multibody modes; computed by :func:`~his_exudyn.analysis.modes.compute_modes` if None);
+    region: :class:`Region` or (re_min, re_max, im_min, im_max) [1/s], default
+    ``Region.up_to(f_max_hz)``; pipe_model, friction, elements: see :class:`TransferModel`;
+    guesses: starting guesses [1/s] instead of the lumped eigenvalues.
 
-    Multibody modes are named by matching the lumped named modes (MAC of the mechanical shapes
-    minus the relative eigenvalue distance, unique assignment) and normalised to the pattern's
-    reference DOF; every other root in the region is a "fluid" mode listing its dominant node
-    pressures.  ``info`` records the region, the argument-principle count and how each root
-    was found.
+    Each oscillatory lumped multibody mode is matched to one root (highest MAC of the
+    mechanical shapes minus the relative eigenvalue distance, each root used once) and takes
+    its name and reference DOF; every other root in the region is a "fluid" mode.  Modes carry
+    the lumped method's figures computed from the null vector: ``energy`` (see
+    :meth:`TransferModel.energy`, pipes integrated along their length), ``participation``
+    (pattern shares of the mechanical kinetic energy; for fluid modes the dominant states by
+    energy).  ``info`` records the region, the argument-principle count, how each root was
+    found and ``complete`` (count == roots found; a warning is issued otherwise).  Real poles
+    lie outside the region and are not part of the result.
     """
-    vehicle = _as_vehicle(vehicle)
+    # the lumped method's definitions of pattern shares and dominant states, so that both
+    # methods report participation the same way
+    from .modes import _dominant_states, _pattern_shares, compute_modes, vehicle_from
+    vehicle = vehicle_from(vehicle)
     region = Region.coerce(region) if region is not None else Region.up_to(f_max_hz)
     model = TransferModel.from_vehicle(vehicle, pipe_model=pipe_model, friction=friction,
                                        elements=elements)
     if lumped is None:
-        lumped = _lumped_reference(vehicle)
+        lumped = compute_modes(vehicle)
     if guesses is None:
         guesses = {complex(l) for l in np.asarray(lumped.eigenvalues)
                    if l.imag > 0 and region.contains(complex(l))}
-        guesses |= {m.eigenvalue for m in lumped.modes}
         guesses = sorted(guesses, key=lambda z: (z.imag, z.real))
     roots, info = model.find_roots(region, guesses)
     info["complete"] = info["roots_found"] == info["roots_counted"] and info["count_residual"] < 0.1
@@ -566,40 +571,47 @@ def tmm_modes(vehicle, lumped: ModalResult | None = None, region=None, *,
                       RuntimeWarning, stacklevel=2)
     n = model.n_mech
     dofs = model.mech.dof_names
+    M = model.mech.M
+    pattern_names = list(vehicle.mode_patterns)
+    patterns = np.array([[vehicle.mode_patterns[k][0].get(d, 0.0) for k in pattern_names]
+                         for d in dofs], float).reshape(len(dofs), len(pattern_names))
     vecs = [model.null_vector(r) for r in roots]
-    # name the multibody modes after the lumped ones
+    # match the lumped multibody modes (named or not) to roots
+    lumped_mb = [m for m in lumped.modes if m.kind == "multibody" and m.shape]
     pairs = []
-    for lm in lumped.modes:
-        if lm.name is None or not lm.shape:
-            continue
+    for j, lm in enumerate(lumped_mb):
         ql = np.array([lm.shape.get(d, 0.0) for d in dofs], complex)
-        lam_l = lm.eigenvalue if lm.eigenvalue.imag >= 0 else lm.eigenvalue.conjugate()
+        lam = lm.eigenvalue if lm.eigenvalue.imag >= 0 else lm.eigenvalue.conjugate()
         for k, r in enumerate(roots):
-            score = _mac(ql, vecs[k][:n]) - abs(r - lam_l) / abs(lam_l)
-            pairs.append((score, lm, k))
-    named, used = {}, set()
-    for score, lm, k in sorted(pairs, key=lambda t: -t[0]):
-        if lm.name in named or k in used or score < 0.0:
+            pairs.append((_mac(ql, vecs[k][:n]) - abs(r - lam) / abs(lam), j, k))
+    match, used = {}, set()
+    for score, j, k in sorted(pairs, key=lambda t: -t[0]):
+        if j in match or k in used or score < 0.0:
             continue
-        named[lm.name] = (lm, k)
+        match[j] = k
         used.add(k)
     modes = []
-    for lm in lumped.modes:
-        if lm.name not in named:
+    for j, lm in enumerate(lumped_mb):
+        if j not in match:
             continue
-        _, k = named[lm.name]
-        ref = lm.reference or dofs[int(np.argmax(abs(vecs[k][:n])))]
-        q = _clean(vecs[k][:n] / vecs[k][dofs.index(ref)])
-        modes.append(Mode(roots[k], lm.name, "multibody", {d: complex(c) for d, c in zip(dofs, q)}, ref,
-                          vector=vecs[k]))
+        k = match[j]
+        shape, ref = _shape(vecs[k][:n], dofs, lm.reference, M)
+        shares = _pattern_shares(vecs[k][:n], patterns, pattern_names, M) if pattern_names else {}
+        modes.append(Mode(roots[k], lm.name, "multibody", shape, ref, participation=shares,
+                          vector=vecs[k], energy=model.energy(roots[k], vecs[k])[0]))
     fluid_modes = []
     for k, r in enumerate(roots):
         if k in used:
             continue
-        p = abs(vecs[k][n:n + model.n_nodes])
-        dominant = [model.node_labels[i] for i in np.argsort(-p) if p[i] >= 0.5 * p.max()]
-        fluid_modes.append(Mode(r, None, "fluid", states=dominant, vector=vecs[k]))
+        parts, per_state = model.energy(r, vecs[k])
+        labels = list(per_state)
+        part = _dominant_states(np.array([per_state[l] for l in labels]), labels)
+        fluid_modes.append(Mode(r, None, "fluid", states=list(part), participation=part,
+                                vector=vecs[k], energy=parts))
+    fluid_modes.sort(key=lambda m: m.f_n_hz)
     eig = np.array(roots + [r.conjugate() for r in roots], complex)
     info.update(pipe_model=pipe_model, friction=friction,
-                **({"elements": elements} if pipe_model == "lumped" and elements else {}))
+                unmatched=[lm.name for j, lm in enumerate(lumped_mb) if j not in match])
+    if pipe_model == "lumped":
+        info["elements"] = elements
     return ModalResult(modes, fluid_modes, eig, list(model.labels), "tmm", info)

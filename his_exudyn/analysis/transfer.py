@@ -14,8 +14,9 @@ Laws, linearised about the static equilibrium (mean pressure ``p_m``), matching
   shunt admittance ``Y' = A s / beta``; exact hyperbolic solution with propagation operator
   ``gamma = sqrt(Z' Y')`` and characteristic impedance ``Zc = sqrt(Z'/Y')``.  With
   ``friction="laminar"`` the series impedance is the exact laminar (Womersley) one,
-  ``Z' = (rho s / A) I0(k) / I2(k)``, ``k = r sqrt(s/nu)``, which tends to the steady value as
-  ``s -> 0`` and adds the boundary-layer losses at high frequency,
+  ``Z' = (rho s / A) I0(k) / I2(k)``, ``k = r sqrt(s/nu)``: at low frequency the steady
+  resistance plus 4/3 of the plug-flow inertance (the parabolic profile), at high frequency
+  plug flow plus boundary-layer losses,
 * pipe (lumped, as :class:`~his_exudyn.hydraulics.FluidNetwork` meshes it): ``n`` elements,
   each half its oil compliance, series inertance + resistance, half its compliance,
 * chamber / junction oil compliance ``V / beta``; accumulator gas compliance ``V_m / (n p_m)``
@@ -134,7 +135,11 @@ def pipe_line_constants(s, pipe: Pipe, fluid: Fluid, mean_pressure: float,
         # I0/I2 as a ratio of exponentially scaled Bessel functions (the scale cancels); the
         # ratio is even in k, so the branch of the square root does not matter
         k = 0.5 * pipe.diameter * np.sqrt(s * rho / mu)
-        Zp = rho * s / A * ive(0, k) / ive(2, k)
+        small = np.abs(k) < 1e-3
+        ks = np.where(small, 1.0, k)
+        # below |k| = 1e-3 the series I0/I2 = 8/k^2 + 4/3 + O(k^2): steady loss + 4/3 inertance
+        Zp = np.where(small, 8.0 * np.pi * mu / A ** 2 + 4.0 / 3.0 * rho * s / A,
+                      rho * s / A * ive(0, ks) / ive(2, ks))
     else:
         raise ValueError(f"friction = {friction!r}: expected one of {', '.join(FRICTION_MODELS)}")
     Yp = A * s / beta
@@ -181,6 +186,44 @@ def pipe_matrix(s, pipe: Pipe, fluid: Fluid, mean_pressure: float, model: str = 
     for _ in range(n):
         T = Te @ T
     return T
+
+
+def pipe_energy(s, pipe: Pipe, fluid: Fluid, mean_pressure: float, p_a, Q_a,
+                model: str = "distributed", friction: str = "steady",
+                elements: int | None = None, points: int = 48) -> tuple[float, float]:
+    """Cycle-mean stored energies of a pipe vibrating with inlet state (p_a, Q_a) at ``s``.
+
+    Returns (potential, kinetic) up to the common factor of the node energies ``C |p|^2``:
+    ``int (A/beta) |p(x)|^2 dx`` and ``int (rho/A) |Q(x)|^2 dx`` along the line (Gauss-Legendre,
+    ``points`` nodes; plug-flow inertance also with laminar friction), or for the lumped model
+    the sums over its elements (half compliance at each end, inertance on the series flow).
+    """
+    s = complex(s)
+    A, rho = pipe.area, fluid.density
+    beta = float(fluid.beta(mean_pressure))
+    if model == "lumped":
+        n = int(elements or pipe.elements)
+        le = pipe.length / n
+        Yh = s * (A * le / beta) / 2.0
+        Zs = s * rho * le / A + 8.0 * np.pi * fluid.viscosity * le / A ** 2
+        p, Q = complex(p_a), complex(Q_a)
+        pot = kin = 0.0
+        for _ in range(n):
+            Qs = Q - Yh * p
+            p2 = p - Zs * Qs
+            pot += 0.5 * (A * le / beta) * (abs(p) ** 2 + abs(p2) ** 2)
+            kin += rho * le / A * abs(Qs) ** 2
+            p, Q = p2, Qs - Yh * p2
+        return pot, kin
+    Zp, Yp = pipe_line_constants(s, pipe, fluid, mean_pressure, friction)
+    xg, wg = np.polynomial.legendre.leggauss(points)
+    x = 0.5 * pipe.length * (xg + 1.0)
+    w = 0.5 * pipe.length * wg
+    gx = np.sqrt(Zp * Yp) * x
+    ch, sc = np.cosh(gx), sinhc(gx) * x
+    p = ch * p_a - Zp * sc * Q_a
+    Q = -Yp * sc * p_a + ch * Q_a
+    return float(np.sum(w * abs(p) ** 2) * A / beta), float(np.sum(w * abs(Q) ** 2) * rho / A)
 
 
 def pipe_admittance_parameters(s, pipe: Pipe, fluid: Fluid, mean_pressure: float,
