@@ -44,8 +44,9 @@ EXUDYN_STEP = 1e-5
 class LinearModel:
     """The linearised model ``dX/dt = A X + B u``, ``y = C X + D u`` (SI) with names.
 
-    ``Br`` [1/s^2 per m ...] and ``Brd`` are the two halves of ``B``; ``x0`` the equilibrium
-    (absolute pressures); ``scale`` the state scaling ``S``; ``method`` the path that gave A.
+    ``Br`` (per m of road height) and ``Brd`` (per m/s of road rate) are the two halves of
+    ``B``; ``x0`` the equilibrium (absolute pressures); ``scale`` the state scaling ``S``;
+    ``method`` the path that gave A ("analytic" | "exudyn").
     """
 
     A: np.ndarray
@@ -200,8 +201,8 @@ class ExudynStateDerivative:
         st.timeIntegration.endTime = 1e-3
         st.timeIntegration.verboseMode = 0
         st.solution.file.write = False
-        st.displayComputationTime = False
-        st.displayStatistics = False
+        st.show.computationTime = False
+        st.show.statistics = False
         self.solver = exu.MainSolverExplicit()
         self.solver.InitializeSolver(self.mbs, st)
 
@@ -232,9 +233,10 @@ class ExudynStateDerivative:
 
 
 def exudyn_jacobian(vehicle: VehicleTemplate, step: float = EXUDYN_STEP):
-    """(A, Br, Brd) by central differences of Exudyn's state derivative at equilibrium.
+    """(A, Br, Brd, info) by central differences of Exudyn's state derivative at equilibrium.
 
-    ``step`` is in scaled units (m, rad, m/s, MPa, l/s; m and m/s for the road).
+    ``step`` is in scaled units (m, rad, m/s, MPa, l/s; m and m/s for the road); ``info``
+    holds the largest acceleration of idle Exudyn coordinates seen (should be 0).
     """
     f = ExudynStateDerivative(vehicle)
     ss = CoupledStateSpace(vehicle)

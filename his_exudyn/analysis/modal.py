@@ -17,18 +17,25 @@ import numpy as np
 
 
 def paper_convention(c: complex) -> tuple[float, float]:
-    """The paper's printed (magnitude, phase) of a shape coefficient.
+    """The paper's printed (magnitude, phase in deg) of a shape coefficient.
 
-    Table 1's phases behave like ``atan(Im/Re)``, which folds a sign into the magnitude:
-    ``-0.279 at 48.2 deg`` prints as ``0.279, -48.2``.  Returns (signed magnitude, phase in
-    deg within (-90, 90]); the sign is that of Re(c).
+    Table 1 prints complex coefficients as ``|c|`` and ``atan(Im/|Re|)``: the roll mode's
+    wheels are exactly antisymmetric (``c_wr = -c_wl = 0.279 at -131.8 deg``) yet print as
+    ``0.279, 48.2`` and ``0.279, -48.2``; the sign of Re is folded into the phase, whose range
+    is [-90, 90].  Real coefficients print with their sign and no phase (hop 2's ``-1.000``).
+    Hop 1's body and hop 2's roll coefficient then print with the opposite phase sign to
+    Table 1 (-76.8 vs 77.1 deg, -23.4 vs 24.8 deg): that sign cannot be recovered from the
+    table (NOTES section 4), so compare magnitudes and |phase|.  Returns (magnitude,
+    phase_deg) in this convention; the true ratio is ``c`` itself.
     """
+    c = complex(c)
     if c == 0:
         return 0.0, 0.0
+    if abs(c.imag) <= 1e-9 * abs(c):
+        return c.real, 0.0
     if c.real == 0:
-        return abs(c), 90.0
-    sign = 1.0 if c.real > 0 else -1.0
-    return sign * abs(c), math.degrees(math.atan(c.imag / c.real))
+        return abs(c), math.copysign(90.0, c.imag)
+    return abs(c), math.degrees(math.atan(c.imag / abs(c.real)))
 
 
 @dataclass

@@ -22,8 +22,9 @@ Method (``analyse``):
    of each pattern is its part of the mechanical kinetic energy ``|c_k|^2 p_k^T M p_k``
    (diagonal terms, normalised).  Names go greedily to the (mode, pattern) pair of highest
    share, each pattern to at most one mode, so asymmetric (mixed) models still get every name
-   with their participation figures.  A named mode that is a real pole (its pair split) is
-   kept, kind "real", ``overdamped=True``.
+   with their participation figures; a pattern holding less than 25 % of every remaining
+   mode is left unassigned (``info["unassigned"]``) rather than stuck on a foreign mode.  A
+   named mode that is a real pole (its pair split) is kept, kind "real", ``overdamped=True``.
 4. Shapes: mechanical DOFs divided by the pattern's reference DOF (true complex ratios; the
    paper's printed convention via :func:`~his_exudyn.analysis.modal.paper_convention`).
 """
@@ -44,6 +45,8 @@ CONSERVED_TOL = 1e-8
 MIN_MECHANICAL_SHARE = 0.05
 #: |Im| / |lambda| below which a pole is real
 REAL_TOL = 1e-9
+#: share of a mode's mechanical kinetic energy a pattern needs to give the mode its name
+MIN_NAME_SHARE = 0.25
 
 
 def vehicle_from(params_or_vehicle) -> VehicleTemplate:
@@ -137,6 +140,8 @@ def _shape(q: np.ndarray, dofs: list[str], ref: str, M: np.ndarray):
     # exactly zero by symmetry; their phase would be noise
     shape = q / q[i]
     shape[weighted < 1e-12 * weighted.max()] = 0.0
+    real = np.abs(shape.imag) <= 1e-12 * np.abs(shape)
+    shape[real] = shape[real].real + 0.0   # a -0j would print a phase of -180 for +180
     return {d: complex(c) for d, c in zip(dofs, shape)}, dofs[i]
 
 
@@ -205,7 +210,7 @@ def analyse(model: LinearModel, method: str = "lumped") -> ModalResult:
     while free:
         best = max(((s.get(k, 0.0), i, k) for i, s in enumerate(shares) if names[i] is None
                     for k in free), default=None)
-        if best is None or best[0] <= 0.0:
+        if best is None or best[0] < MIN_NAME_SHARE:
             break
         names[best[1]] = best[2]
         free.discard(best[2])

@@ -29,10 +29,9 @@ import numpy as np
 
 from ..errors import HisError, ParameterError
 from ..params import SCHEMA, Params
-from .linearize import analytic_jacobian
+from .linearize import analytic_jacobian, linearize
 from .modal import ModalResult
 from .modes import analyse, vehicle_from
-from .linearize import linearize
 
 #: relative parameter step of the dA/dp differences
 REL_STEP = 1e-5
