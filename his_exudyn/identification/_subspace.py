@@ -1,15 +1,17 @@
-"""Shared machinery of the time-domain methods: channel checks and scaling, the matrix of
-time-shifted responses, its SVD, the default order and the modal least-squares fit.
+"""Shared machinery of the time-domain methods: channel checks and scaling, the matrices of
+time-shifted responses, their SVD, the default order and the modal least-squares fit.
 
 For one free decay ``y_k = C A^k x_0 + y_inf`` the matrix whose column ``j`` stacks
-``z_j, z_{j+1}, ..., z_{j+r-1}`` is both the SVM's matrix of time-shifted state vectors and
+``z_j, z_{j+d}, ..., z_{j+(r-1)d}`` is both the SVM's matrix of time-shifted state vectors and
 ERA's block Hankel matrix; the methods differ in what they do with it (svm.py, era.py).
+``d`` (``spacing``) is 1 in the textbook forms; see :class:`Subspace` for why it is larger
+by default.
 
 The constant ``y_inf`` (step-bump responses settle at a NEW static equilibrium) is removed
 exactly by centring the rows of the shifted and the unshifted matrices over the columns:
 ``H P = O X P`` and ``H1 P = O A X P`` with ``P = I - 11^T/s``, so the shift relation holds
 without the offset and without any estimate of the final value.  This is the same as fitting
-``x_{k+1} = Phi x_k + c`` by least squares with an intercept ``c``.
+``x_{k+d} = Phi x_k + c`` by least squares with an intercept ``c``.
 """
 
 from __future__ import annotations
@@ -21,10 +23,11 @@ import numpy as np
 
 from ..errors import DataError, HisError
 
-NOISE_MARGIN = 1.25  # a singular value counts as signal when it is 25 % above the noise edge
-SIGNAL_RTOL = 1e-10  # ... and above this fraction of the largest (round-off floor)
+NOISE_MARGIN = 1.4  # a singular value counts as signal when 40 % above the noise floor
+SIGNAL_RTOL = 1e-7  # ... and above this fraction of the largest (round-off floor of _svd)
 MAX_ORDER = 40  # default cap of the automatic order and of the stabilisation diagram
 MAX_COLUMNS = 6000  # longer records use evenly spaced columns (shift relation unaffected)
+SPACING_MAX = 50  # samples between copies at most
 NEGLIGIBLE = 1e-10  # a channel whose RMS is below this fraction of the largest is noise
 
 
@@ -51,6 +54,13 @@ class Prepared:
         return len(self.names)
 
     @property
+    def shape_scale(self) -> np.ndarray:
+        """Channel scales of the displacement channels relative to the largest: shapes are
+        ratios, and this keeps channels in huge or tiny units from overflowing."""
+        s = self.scale[:self.m]
+        return s / s.max()
+
+    @property
     def q(self) -> int:
         return self.z.shape[1]
 
@@ -73,11 +83,13 @@ def prepare(record, channels=None, velocities=None, negligible=NEGLIGIBLE,
         if not group:
             continue
         cols = np.column_stack([rec.column(c) for c in group])
-        std = cols.std(axis=0)
+        # relative to each channel's largest magnitude, so that 1e300 or 1e-300 stay finite
         level = np.abs(cols).max(axis=0)
+        rel_std = (cols / np.where(level > 0, level, 1.0)).std(axis=0)
+        std = level * rel_std
         big = int(np.argmax(std))
         for j, c in enumerate(group):
-            if np.ptp(cols[:, j]) == 0 or std[j] <= 1e-12 * level[j]:
+            if np.ptp(cols[:, j]) == 0 or rel_std[j] <= 1e-12:
                 msg = (f"{src}: channel '{c}' is constant over the window; it carries no "
                        "information, leave it out (channels= / --channels)")
             elif negligible and std[j] < negligible * std[big]:
@@ -94,10 +106,12 @@ def prepare(record, channels=None, velocities=None, negligible=NEGLIGIBLE,
         raise DataError(f"{src}: no displacement channel with information is left")
     rec = rec.select(keep_d + keep_v)
     data = rec.data
-    scale = data.std(axis=0)
+    level = np.abs(data).max(axis=0)
+    w = data / level
+    w_mean, w_std = w.mean(axis=0), w.std(axis=0)
     # unit RMS about the mean: channels in m, rad or Pa weigh alike in the SVD and the fit
-    z = (data - data.mean(axis=0)) / scale
-    return Prepared(tuple(keep_d), tuple(keep_v), z, scale, data.mean(axis=0), rec.dt,
+    z = (w - w_mean) / w_std
+    return Prepared(tuple(keep_d), tuple(keep_v), z, level * w_std, level * w_mean, rec.dt,
                     (float(rec.t[0]), float(rec.t[-1])), src, tuple(dropped))
 
 
@@ -113,6 +127,9 @@ def _names(value, label):
     return out
 
 
+MAX_USER_ORDER = 200  # beyond this the matrices grow past any sensible memory use
+
+
 def check_order(order) -> int | None:
     if order is None:
         return None
@@ -120,7 +137,73 @@ def check_order(order) -> int | None:
         raise HisError(f"order must be a positive integer, got {order!r}")
     if order < 1:
         raise HisError(f"order must be a positive integer, got {order}")
+    if order > MAX_USER_ORDER:
+        raise HisError(f"order {order} is above the largest supported, {MAX_USER_ORDER}")
     return int(order)
+
+
+def _positive(value, label):
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise HisError(f"{label} must be a positive integer, got {value!r}")
+    return int(value)
+
+
+def dealias(mu_d: np.ndarray, psi: np.ndarray, A1: np.ndarray, d: int, dt: float) -> np.ndarray:
+    """One-sample discrete poles from the eigen-pairs (mu_d, psi) of the d-sample map.
+
+    ``ln(mu_d)/(d dt)`` is known up to multiples of ``2 pi i/(d dt)``; the branch is the one
+    nearest the rough pole of the one-sample map ``A1`` along the same eigenvector (Rayleigh
+    quotient).  Real positive mu_d stay real; real negative ones (no partner: noise) stay at
+    the band edge and are rejected later as beyond the Nyquist frequency of the shift.
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam = np.log(mu_d.astype(complex)) / (d * dt)
+    if d == 1:
+        return mu_d.astype(complex)
+    band = 2 * math.pi / (d * dt)
+    out = np.empty_like(lam)
+    neg = np.zeros(lam.size, dtype=bool)
+    for i in range(lam.size):
+        if mu_d[i].imag == 0:
+            # real: a real pole, or (negative) one at the shift's Nyquist frequency, which
+            # stays a single negative real pole (set apart later)
+            out[i] = lam[i].real
+            neg[i] = mu_d[i].real < 0
+            continue
+        v = psi[:, i]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            mu1 = np.vdot(v, A1 @ v) / np.vdot(v, v)
+            rough = np.log(complex(mu1)) / dt
+        kk = round((rough.imag - lam[i].imag) / band) if np.isfinite(rough) else 0
+        out[i] = lam[i] + 1j * band * kk
+    mu = np.exp(out * dt)
+    mu[neg] = -mu[neg].real
+    return mu
+
+
+def _svd(H: np.ndarray, k: int, source: str):
+    """Thin SVD ``H ~ U diag(S) V^T``: all singular values, the leading ``k`` vectors.
+
+    Through the eigen-decomposition of the smaller Gram matrix.  Why not LAPACK's SVD: with a
+    multithreaded BLAS on a busy machine it was measured 12x slower (6 s against 0.2 s for
+    600 x 2600); the Gram matrix costs one BLAS-3 product.  It resolves singular values down
+    to about 1e-8 of the largest, below anything the default order counts (``SIGNAL_RTOL``).
+    """
+    tall = H.shape[0] > H.shape[1]
+    K = H.T @ H if tall else H @ H.T
+    try:
+        w, E = np.linalg.eigh(K)
+    except np.linalg.LinAlgError as exc:
+        raise DataError(f"{source}: the SVD of the response matrix failed ({exc})") from None
+    w, E = w[::-1], E[:, ::-1][:, :k]
+    S = np.sqrt(np.clip(w, 0, None))
+    # directions whose singular value is lost in round-off get a floor instead of 1/0
+    Sd = np.maximum(S[:k], S[0] * 1e-12 if S[0] > 0 else 1.0)
+    if tall:
+        return (H @ E) / Sd, S, E
+    return E, S, (H.T @ E) / Sd
 
 
 def min_samples(order: int, q: int) -> int:
@@ -130,88 +213,107 @@ def min_samples(order: int, q: int) -> int:
 
 
 class Subspace:
-    """The shifted/unshifted response matrices of ``prep`` (``rows`` block rows), centred when
-    ``offset``, with the SVD of the unshifted one truncated to ``kmax`` directions.
+    """The matrices of time-shifted responses of ``prep``, centred when ``offset``, and the SVD
+    of the unshifted one truncated to ``kmax`` directions.
 
-    ``order`` fixes the size; ``order=None`` sizes the matrices for the automatic order (up to
-    ``max_order``).  ``rows_target`` is the default number of rows ``r*q``: more rows average
-    the noise better (measured: 1 % noise, poles within 0.3 % at 400 rows, 3 % at 160).
+    Column ``j`` of ``H0`` stacks ``z_j, z_{j+d}, ..., z_{j+(r-1)d}`` (``r`` block rows,
+    ``spacing`` d samples apart); ``H1`` is ``H0`` shifted by ``d`` samples and ``Hs`` by one.
+    Densely sampled records are the rule here (modes of 1-15 Hz at dt = 1 ms), and there a
+    one-sample shift makes the discrete poles cluster at ``mu ~ 1`` where noise moves
+    ``lambda = ln(mu)/dt`` a lot; a shift of ``d`` samples divides that error by about ``d``
+    and lets few block rows span a useful time.  Measured (4 channels, dt = 0.5 ms, 1 %
+    noise, worst of 6 seeds, 600 rows): d = 1 gave 1-3 % on the lightly damped poles and 76 %
+    on the real pole, d = 4 gave 0.1-0.6 % and 5 % at the same cost (the zeta = 0.93 pole
+    about 2 % either way).  The price is aliasing beyond ``1/(2 d dt)``, undone by
+    :func:`dealias` with the one-sample shift.  ``order=None`` sizes the matrices for the
+    automatic order (up to ``max_order``).
     """
 
     def __init__(self, prep: Prepared, order: int | None, rows: int | None, offset: bool,
-                 rows_target: int, max_order: int = MAX_ORDER):
+                 rows_target: int, max_order: int = MAX_ORDER, spacing: int | None = None):
         z, q = prep.z, prep.q
         N = z.shape[0]
         self.prep, self.offset = prep, bool(offset)
         n_req = order if order is not None else 2
         r_need = math.ceil((n_req + 1) / q)
-        if rows is None:
-            r = max(r_need, min(math.ceil(rows_target / q), N // 3))
-        else:
-            if isinstance(rows, bool) or not isinstance(rows, (int, np.integer)) or rows < 1:
-                raise HisError(f"rows/shifts must be a positive integer, got {rows!r}")
-            r = int(rows)
-            if r < r_need:
-                raise HisError(f"{r} shifted copies of {q} channel(s) give {r * q} rows, order "
-                               f"{n_req} needs more than {n_req}")
-        s = N - r
-        if s < 2 * n_req + 2:
-            need = max(min_samples(n_req, q), r + 2 * n_req + 2)
+        r = _positive(rows, "rows/shifts")
+        d = _positive(spacing, "spacing")
+        given = r is not None
+        if r is None:
+            # short records get fewer rows, down to the minimum the order needs
+            r = max(r_need, min(math.ceil(rows_target / q), N // 3, N - 2 * n_req - 2))
+        elif r < r_need:
+            raise HisError(f"{r} shifted copies of {q} channel(s) give {r * q} rows, order "
+                           f"{n_req} needs more than {n_req}")
+        if N - r < 2 * n_req + 2:
+            need = r + 2 * n_req + 2 if given else min_samples(n_req, q)
             what = f"for order {order}" if order is not None else "to identify any mode"
             raise DataError(f"{prep.source}: {N} samples in the window, at least {need} needed "
                             f"{what} with {q} channel(s)")
+        if d is None:
+            # the copies span about 1/8 of the window, while leaving enough columns
+            d = max(1, min(round(N / (8 * r)), SPACING_MAX))
+            while d > 1 and N - r * d < max(2 * n_req + 2, N // 2):
+                d -= 1
+        s = N - r * d  # columns: the last one still has its d-shifted copy
+        if s < 2 * n_req + 2:
+            raise DataError(f"{prep.source}: {N} samples in the window are too few for {r} "
+                            f"copies {d} samples apart and order {n_req}")
         cols = np.arange(s)
         if s > MAX_COLUMNS:
             cols = np.unique(np.linspace(0, s - 1, MAX_COLUMNS).round().astype(int))
-        self.rows = r
-        W = np.lib.stride_tricks.sliding_window_view(z, r, axis=0)  # (N-r+1, q, r)
-        # column j = [z_j; z_{j+1}; ...; z_{j+r-1}] (block i holds the q channels at j+i)
-        self.H0 = W[cols].transpose(0, 2, 1).reshape(cols.size, r * q).T
-        self.H1 = W[cols + 1].transpose(0, 2, 1).reshape(cols.size, r * q).T
-        if self.offset:
-            self.mean0 = self.H0.mean(axis=1, keepdims=True)
-            self.mean1 = self.H1.mean(axis=1, keepdims=True)
-            H0c, H1c = self.H0 - self.mean0, self.H1 - self.mean1
-        else:
-            H0c, H1c = self.H0, self.H1
-        M, s_eff = H0c.shape
-        try:
-            U, S, Vt = np.linalg.svd(H0c, full_matrices=False)
-        except np.linalg.LinAlgError as exc:
-            raise DataError(f"{prep.source}: the SVD of the response matrix failed ({exc})") from None
-        self.S = S
-        cap = min(M - 1, s_eff // 2 - 1, len(S))
-        if order is None:
-            self.kmax = max(1, min(max_order, cap))
-        else:
-            self.kmax = order
+        self.rows, self.spacing = r, d
+        span = (r - 1) * d + 1
+        W = np.lib.stride_tricks.sliding_window_view(z, span, axis=0)[:, :, ::d]  # (., q, r)
+
+        def stack(shift):
+            # column j = [z_j; z_{j+d}; ...] (block i holds the q channels at j + i d)
+            return W[cols + shift].transpose(0, 2, 1).reshape(cols.size, r * q).T
+
+        H0, H1, Hs = stack(0), stack(d), stack(1)  # fresh arrays: centred in place below
+        means = []
+        for H in (H0, H1, Hs):
+            mean = H.mean(axis=1, keepdims=True) if self.offset else np.zeros((H.shape[0], 1))
+            H -= mean
+            means.append(mean)
+        M, s_eff = H0.shape
+        cap = min(M - 1, s_eff // 2 - 1)
+        self.kmax = max(1, min(max_order, cap)) if order is None else order
         k = self.kmax
-        self.U, self.V = U[:, :k], Vt[:k].T
-        self.G = self.U.T @ H1c @ self.V  # U^T H1 V: every order's realisation is a block of it
-        # reduced (uncentred) states U^T H for the SVM's least squares with an intercept
-        self.P0, self.P1 = self.U.T @ self.H0, self.U.T @ self.H1
+        U, S, V = _svd(H0, k, prep.source)
+        self.S = S
+        self.U, self.V = U, V
+        # U^T H V: every order's realisation is a leading block of these
+        self.G = U.T @ H1 @ V
+        self.Gs = U.T @ Hs @ V
+        # reduced uncentred states U^T H (centred part + mean) for the SVM's least squares
+        # with an intercept
+        self.P0, self.P1, self.Ps = ((U.T @ H) + (U.T @ mean)
+                                     for H, mean in zip((H0, H1, Hs), means))
         self.shape = (M, s_eff)
         self.n_max_possible = cap
-        del self.H0, self.H1  # the big matrices are not needed any more
 
     def default_order(self) -> tuple[int, str]:
-        """Number of singular values above the noise: ``NOISE_MARGIN`` times the edge
-        ``sigma (sqrt(a) + sqrt(b))`` of an a x b white-noise matrix, with ``sigma`` estimated
-        from the energy beyond ``kmax`` directions, and above ``SIGNAL_RTOL`` of the largest."""
+        """Number of singular values above ``NOISE_MARGIN`` x the noise floor and above
+        ``SIGNAL_RTOL`` of the largest.
+
+        The floor is the median singular value between ``kmax`` and ``2 kmax``: directions
+        a model of at most ``kmax`` poles leaves to noise.  The noise singular values of these
+        matrices decay slowly rather than stopping at a sharp edge (they are not i.i.d.); on
+        white noise of 1-5 % the largest was 1.1-1.2 x that median, the weakest identifiable
+        pole 1.6 x or more.
+        """
         S, k = self.S, self.kmax
-        a, b = sorted(self.shape)
-        floor = SIGNAL_RTOL * S[0]
-        edge = 0.0
-        if a - k > 0 and len(S) > k:
-            sigma = math.sqrt(float(np.sum(S[k:] ** 2)) / ((a - k) * b))
-            edge = sigma * (math.sqrt(a) + math.sqrt(b))
-        thresh = max(NOISE_MARGIN * edge, floor)
+        tail = S[k:2 * k]
+        floor = float(np.median(tail)) if tail.size else 0.0
+        thresh = max(NOISE_MARGIN * floor, SIGNAL_RTOL * S[0])
         n = int(np.sum(S[:k] > thresh))
         if n == 0:
             raise DataError(f"{self.prep.source}: no part of the response stands above the noise "
-                            "(all singular values within 25 % of the noise level); give an order")
+                            f"(all singular values within {NOISE_MARGIN:g} x the noise floor); "
+                            "give an order")
         note = (f"order {n} chosen: {n} singular value(s) of the response matrix above "
-                f"{thresh / S[0]:.2e} of the largest (noise edge x {NOISE_MARGIN:g})")
+                f"{thresh / S[0]:.2e} of the largest ({NOISE_MARGIN:g} x the noise floor)")
         if n == k and k < self.n_max_possible:
             note += f"; capped at {k}"
         return n, note
@@ -238,6 +340,8 @@ def modal_fit(prep: Prepared, mu: np.ndarray, offset: bool):
     except np.linalg.LinAlgError:
         return np.full(mu.size, np.nan), None, float("nan")
     total = float(np.sqrt(np.mean(z ** 2)))
+    if not total > 0:
+        return np.zeros(mu.size), None, float("nan")
     contrib = np.empty(mu.size)
     for i in range(mu.size):
         term = np.outer(basis[:, i], coef[i])

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..errors import DataError, HisError
 from . import era, svm
+from ._refine import refine
 from ._subspace import MAX_ORDER, NEGLIGIBLE, Prepared, Subspace, check_order, modal_fit, prepare
 from .modal import (HEAVY_DAMPING, WEAK_CONTRIBUTION, IdentificationResult, IdentifiedMode,
                     RealPole, SpuriousPole, normalise_to_largest)
@@ -22,7 +23,7 @@ METHODS = {
 }
 METHOD_TITLES = {"svm": "state variable method", "era": "eigensystem realization algorithm"}
 COMMON_OPTIONS = ("channels", "velocities", "offset", "reference_channel", "drop_constant",
-                  "negligible", "max_order")
+                  "negligible", "max_order", "refine", "spacing")
 NEAR_NYQUIST = 0.4  # flag modes with fewer than 5 samples per undamped period
 
 
@@ -60,11 +61,17 @@ def build(record, method, order, t_start, t_end, opts: dict, max_order=MAX_ORDER
                            + (f" (did you mean '{hint[0]}'?)" if hint else "")
                            + f"; options are: {', '.join(allowed)}")
     order = check_order(order)
+    if "max_order" in opts:
+        max_order = check_order(opts["max_order"])
+    negligible = opts.get("negligible", NEGLIGIBLE)
+    if isinstance(negligible, bool) or not isinstance(negligible, (int, float)) \
+            or not 0 <= negligible < 1:
+        raise HisError(f"negligible must be a number in [0, 1), got {negligible!r}")
     rec = as_record(record)
     if t_start is not None or t_end is not None:
         rec = rec.window(t_start, t_end)
-    prep = prepare(rec, opts.get("channels"), opts.get("velocities"),
-                   opts.get("negligible", NEGLIGIBLE), bool(opts.get("drop_constant", False)))
+    prep = prepare(rec, opts.get("channels"), opts.get("velocities"), negligible,
+                   bool(opts.get("drop_constant", False)))
     ref = opts.get("reference_channel")
     if ref is not None and ref not in prep.names:
         hint = difflib.get_close_matches(str(ref), prep.names, n=1)
@@ -72,7 +79,7 @@ def build(record, method, order, t_start, t_end, opts: dict, max_order=MAX_ORDER
                        + (f" (did you mean '{hint[0]}'?)" if hint else "")
                        + f": {', '.join(prep.names)}")
     sub = Subspace(prep, order, opts.get(rows_key), opts.get("offset", True), rows_target,
-                   max_order=opts.get("max_order", max_order))
+                   max_order=max_order or MAX_ORDER, spacing=opts.get("spacing"))
     return prep, sub, realize_fn
 
 
@@ -87,9 +94,9 @@ def identify(record, method: str = "svm", order: int | None = None,
         ``{name: Exudyn sensor array}``.
     method : ``"svm"`` (state variable method, default) or ``"era"``.
     order : model order = number of poles (a complex pair counts 2).  ``None``: the number of
-        singular values of the (centred, unit-RMS) response matrix that stand 25 % above the
-        white-noise edge estimated from its tail (and above 1e-10 of the largest), at most
-        ``max_order`` (40); the choice is stated in ``result.notes``.
+        singular values of the (centred, unit-RMS) response matrix that stand 40 % above its
+        noise floor (the median singular value beyond the ``max_order`` = 40 leading ones) and
+        above 1e-7 of the largest, at most ``max_order``; ``result.notes`` states the choice.
     t_start, t_end : window [s] of the free decay (default: the whole record).
 
     Options: ``channels`` (displacement channels; default all but ``velocities``),
@@ -98,7 +105,11 @@ def identify(record, method: str = "svm", order: int | None = None,
     default: each shape to its largest coefficient), ``drop_constant`` (drop channels without
     information instead of raising; default False), ``negligible`` (RMS fraction of the
     largest channel below which a channel counts as noise; 1e-10), ``max_order`` (cap of the
-    automatic order), ``shifts`` (svm) / ``rows`` (era): number of time-shifted copies.
+    automatic order), ``shifts`` (svm) / ``rows`` (era): number of time-shifted copies,
+    ``spacing``: samples between copies (default: chosen from the record, see
+    :class:`~._subspace.Subspace`), ``refine`` (default False): refine the poles by nonlinear
+    least squares of the modal model (output error, :mod:`._refine`), shapes then from the
+    fitted amplitudes.
 
     Poles that cannot be physical (unstable, negative real discrete pole, beyond the Nyquist
     frequency) are set apart in ``result.spurious`` with the reason, never dropped silently;
@@ -111,14 +122,31 @@ def identify(record, method: str = "svm", order: int | None = None,
         notes.append(note)
     if prep.dropped:
         notes.append("dropped channels without information: " + ", ".join(prep.dropped))
+    offset = bool(opts.get("offset", True))
     try:
         mu, shapes = realize_fn(sub, order)
-    except np.linalg.LinAlgError as exc:
+    except (np.linalg.LinAlgError, ValueError) as exc:  # ValueError: non-finite matrix
         raise DataError(f"{prep.source}: the {METHOD_TITLES[method]} failed numerically "
                         f"({exc})") from None
-    return assemble(prep, mu, shapes, method, order, bool(opts.get("offset", True)),
+    spurious = ()
+    refined = False
+    if opts.get("refine", False):
+        entries = classify(mu, prep.dt)
+        out = refine(prep, [e[2] for e in entries if e[0] != "spurious"], offset)
+        if out is None:
+            notes.append("the nonlinear refinement failed; poles are the unrefined estimate")
+        else:
+            spurious = tuple(SpuriousPole(e[2], e[3], complex(mu[e[1]])) for e in entries
+                             if e[0] == "spurious")
+            lam, shapes = out
+            mu = np.exp(lam * prep.dt)
+            refined = True
+            notes.append(f"poles refined by nonlinear least squares from the {method} estimate; "
+                         "shapes from the fitted amplitudes")
+    return assemble(prep, mu, shapes, method, order, offset,
                     opts.get("reference_channel"), tuple(notes),
-                    tuple(float(x) for x in sub.S[:max(order, sub.kmax) + 1] / sub.S[0]))
+                    tuple(float(x) for x in sub.S[:max(order, sub.kmax) + 1] / sub.S[0]),
+                    spurious, refined)
 
 
 def continuous_poles(mu: np.ndarray, dt: float) -> np.ndarray:
@@ -142,8 +170,8 @@ def classify(mu: np.ndarray, dt: float):
         if z == 0:
             out.append(("spurious", i, complex(-np.inf), "zero discrete pole"))
         elif real and z.real < 0:
-            out.append(("spurious", i, complex(l), "negative real discrete pole (at the "
-                                                    "Nyquist frequency)"))
+            out.append(("spurious", i, complex(l), "negative real discrete pole, at the "
+                                                    "Nyquist frequency"))
         elif abs(z) >= 1:
             out.append(("spurious", i, complex(l), "unstable (Re >= 0)"))
         elif abs(l) > w_nyq:
@@ -154,7 +182,7 @@ def classify(mu: np.ndarray, dt: float):
 
 
 def assemble(prep: Prepared, mu, shapes, method, order, offset, reference_channel, notes,
-             singular_values) -> IdentificationResult:
+             singular_values, spurious=(), refined=False) -> IdentificationResult:
     """Classify, fit amplitudes, normalise shapes and sort into an IdentificationResult."""
     entries = classify(mu, prep.dt)
     physical = [e for e in entries if e[0] != "spurious"]
@@ -167,11 +195,11 @@ def assemble(prep: Prepared, mu, shapes, method, order, offset, reference_channe
     contrib, off, residual = modal_fit(prep, np.array(fit_mu, dtype=complex), offset)
     duration = prep.window[1] - prep.window[0]
     f_nyq = 0.5 / prep.dt
-    modes, reals, spurious = [], [], []
+    modes, reals, spurious = [], [], list(spurious)
     pos = 0
     for kind, i, lam, reason in entries:
         if kind == "spurious":
-            spurious.append(SpuriousPole(lam, reason))
+            spurious.append(SpuriousPole(lam, reason, complex(mu[i])))
             continue
         c = float(contrib[pos]) if pos < len(contrib) else None
         pos += 2 if kind == "mode" else 1
@@ -200,7 +228,7 @@ def assemble(prep: Prepared, mu, shapes, method, order, offset, reference_channe
     offset_dict = None if off is None else {n: float(off[j]) for j, n in enumerate(prep.names)}
     return IdentificationResult(tuple(modes), tuple(reals), tuple(spurious), method, int(order),
                                 prep.names, prep.dt, prep.window, offset_dict, residual,
-                                singular_values, notes)
+                                singular_values, notes, refined)
 
 
 def _normalise_or_flag(mode: IdentifiedMode, ref: str) -> IdentifiedMode:

@@ -34,9 +34,11 @@ def mac(phi1, phi2, channels: Sequence[str] | None = None) -> float:
     a, b = _vector(phi1, channels, "first"), _vector(phi2, channels, "second")
     if a.shape != b.shape:
         raise HisError(f"MAC of shapes of different length ({a.size} and {b.size})")
-    na, nb = np.vdot(a, a).real, np.vdot(b, b).real
-    if na == 0 or nb == 0:
+    sa, sb = np.abs(a).max(initial=0.0), np.abs(b).max(initial=0.0)
+    if not (sa > 0 and sb > 0):
         raise HisError("MAC is undefined for a zero shape vector")
+    a, b = a / sa, b / sb  # MAC is scale-free; this keeps huge or tiny units from overflowing
+    na, nb = np.vdot(a, a).real, np.vdot(b, b).real
     return float(abs(np.vdot(a, b)) ** 2 / (na * nb))
 
 

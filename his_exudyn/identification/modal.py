@@ -118,10 +118,20 @@ class RealPole:
 
 @dataclass(frozen=True)
 class SpuriousPole:
-    """A pole that cannot be physical for this record, with the reason it was set apart."""
+    """A pole that cannot be physical for this record, with the reason it was set apart.
+
+    ``discrete`` is the one-sample discrete eigenvalue mu: a real mu stands for one pole, a
+    complex one (listed with Im > 0 only) for a conjugate pair.
+    """
 
     eigenvalue: complex
     reason: str
+    discrete: complex = 0j
+
+    @property
+    def count(self) -> int:
+        """Number of model poles this entry stands for (1 or 2)."""
+        return 1 if self.discrete.imag == 0 else 2
 
 
 @dataclass(frozen=True)
@@ -147,6 +157,7 @@ class IdentificationResult:
     residual: float | None = None
     singular_values: tuple[float, ...] = ()
     notes: tuple[str, ...] = ()
+    refined: bool = False  # poles from the output-error refinement (see identify)
 
     def to_json_dict(self) -> dict:
         """``{"modes": [...], "real_poles": [re, ...]}``: the public JSON schema."""

@@ -20,7 +20,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..errors import HisError
+from ..errors import DataError, HisError
 from .core import build, classify
 from .mac import mac
 
@@ -107,7 +107,10 @@ def stabilisation(record, method: str = "svm", orders: Sequence[int] | None = No
     poles: list[StabilisationPole] = []
     previous: list[tuple[complex, np.ndarray]] = []
     for n in orders:
-        mu, shapes = realize_fn(sub, n)
+        try:
+            mu, shapes = realize_fn(sub, n)
+        except (np.linalg.LinAlgError, ValueError) as exc:
+            raise DataError(f"{prep.source}: the realisation of order {n} failed ({exc})") from None
         current = []
         for kind, i, lam, _ in classify(mu, prep.dt):
             if kind == "spurious":
@@ -143,7 +146,7 @@ def plot_stabilisation(diagram: StabilisationDiagram, path, title: str | None = 
                        f_max_hz: float | None = None) -> Path:
     """Save the stabilisation diagram (natural frequency vs order) as an image at ``path``.
 
-    Real poles are drawn at their |lambda|/2pi with a diamond outline.  ``f_max_hz`` limits
+    Real poles are drawn at their |lambda|/2pi as diamonds (filled when stable).  ``f_max_hz`` limits
     the frequency axis (default: 1.2 x the highest stable pole, at most Nyquist).
     """
     try:
@@ -159,10 +162,12 @@ def plot_stabilisation(diagram: StabilisationDiagram, path, title: str | None = 
         if osc:
             ax.scatter([p.f_n_hz for p in osc], [p.order for p in osc], marker=marker,
                        c=colour, s=18, label=label)
-    real = [p for p in diagram.poles if p.is_real]
-    if real:
-        ax.scatter([p.f_n_hz for p in real], [p.order for p in real], marker="D",
-                   facecolors="none", edgecolors="tab:purple", s=22, label="real pole")
+    for stable, label in ((True, "real pole, stable"), (False, "real pole")):
+        real = [p for p in diagram.poles if p.is_real and (p.status == "stable") == stable]
+        if real:
+            ax.scatter([p.f_n_hz for p in real], [p.order for p in real], marker="D",
+                       facecolors="tab:purple" if stable else "none", edgecolors="tab:purple",
+                       s=22, label=label)
     if diagram.suggested_order is not None:
         ax.axhline(diagram.suggested_order, color="0.3", lw=0.8, ls="--",
                    label=f"default order {diagram.suggested_order}")
