@@ -35,5 +35,9 @@ class SimulationError(HisError):
     """A simulation that diverged or left the model's range of validity."""
 
 
+class OutputError(HisError):
+    """A result file that cannot be written (folder not writable, a directory in the way)."""
+
+
 class SimulationWarning(UserWarning):
     """A run that finished but touched a physical limit (e.g. cavitation)."""

@@ -15,6 +15,13 @@ import numpy as np
 from .errors import DataError, ParameterError
 
 
+def _finite(owner: str, **values):
+    for key, v in values.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            unit = "s" if key.startswith("t") else "m"
+            raise ParameterError(f"{owner} {key} = {v!r} {unit} must be a finite number")
+
+
 class RoadInput:
     """Base class: r(t) = 0."""
 
@@ -49,6 +56,7 @@ class SmoothStep(RoadInput):
     shape: str = "half-cosine"
 
     def __post_init__(self):
+        _finite("road step", height=self.height, t0=self.t0)
         if not (self.rise_time > 0 and math.isfinite(self.rise_time)):
             raise ParameterError(f"road rise_time = {self.rise_time!r} s must be positive")
         if self.shape not in ("half-cosine", "linear"):
@@ -91,6 +99,7 @@ class HalfSineBump(RoadInput):
     t0: float = 0.0
 
     def __post_init__(self):
+        _finite("bump", height=self.height, t0=self.t0)
         if not (self.duration > 0 and math.isfinite(self.duration)):
             raise ParameterError(f"bump duration = {self.duration!r} s must be positive")
 
@@ -120,6 +129,7 @@ class Ramp(RoadInput):
     t0: float = 0.0
 
     def __post_init__(self):
+        _finite("ramp", height=self.height, t0=self.t0)
         if not (self.duration > 0 and math.isfinite(self.duration)):
             raise ParameterError(f"ramp duration = {self.duration!r} s must be positive")
 
@@ -143,21 +153,44 @@ class Ramp(RoadInput):
 
 class TabulatedProfile(RoadInput):
     """A tabulated profile r(t_i) = r_i [m], interpolated by a C1 monotone cubic (PCHIP);
-    zero before the first sample and held after the last."""
+    zero before the first sample and held after the last.
 
-    def __init__(self, t, r, name: str = "table"):
-        t, r = np.asarray(t, float), np.asarray(r, float)
+    The run starts at static equilibrium on a level road, so the profile must start at zero
+    (within :data:`START_TOLERANCE`): a profile that starts elsewhere is a step at its first
+    sample, whose tyre-damper force the model cannot represent.  ``where(k)`` names sample k
+    in messages (e.g. its CSV line).
+    """
+
+    #: largest |r| [m] accepted at the start of a profile (1 micrometre)
+    START_TOLERANCE = 1e-6
+
+    def __init__(self, t, r, name: str = "table", where=None):
+        where = where or (lambda k: f"sample {k + 1}")
+        try:
+            t, r = np.asarray(t, float), np.asarray(r, float)
+        except (TypeError, ValueError):
+            raise DataError(f"road profile {name}: time and height must be numbers") from None
         if t.ndim != 1 or t.shape != r.shape or len(t) < 2:
             raise DataError(f"road profile {name}: needs at least two (t, r) samples of equal length")
-        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(r))):
-            raise DataError(f"road profile {name}: contains NaN or infinite values")
+        for label, a in (("time", t), ("height", r)):
+            bad = ~np.isfinite(a)
+            if bad.any():
+                k = int(np.argmax(bad))
+                raise DataError(f"road profile {name}: {where(k)}: non-finite {label} {a[k]}")
         if np.any(np.diff(t) <= 0):
             k = int(np.argmax(np.diff(t) <= 0)) + 1
-            raise DataError(f"road profile {name}: time is not increasing at sample {k + 1}")
+            raise DataError(f"road profile {name}: {where(k)}: time is not increasing at sample "
+                            f"{k + 1} ({t[k]:.9g} s after {t[k - 1]:.9g} s)")
         self.t, self.r, self.name = t, r, name
         from scipy.interpolate import PchipInterpolator  # lazy: scipy costs start-up time
         self._f = PchipInterpolator(t, r)
         self._df = self._f.derivative()
+        start = self.value(0.0) if t[0] < 0 else float(r[0])
+        if abs(start) > self.START_TOLERANCE:
+            at = "t = 0" if t[0] < 0 else f"its first sample (t = {t[0]:g} s)"
+            raise DataError(f"road profile {name}: starts at {start:.6g} m at {at}; the run starts "
+                            "at rest on a level road, so the profile must start at 0 m "
+                            "(subtract the initial height)")
 
     def value(self, t):
         if t <= self.t[0]:
@@ -181,37 +214,119 @@ class TabulatedProfile(RoadInput):
 
 
 def read_profile_csv(path: str | Path, wheels: tuple[str, ...] = ("left", "right")) -> dict[str, RoadInput]:
-    """Read ``t,left,right`` (s, m, m) from a CSV with a header; one profile per wheel column."""
+    """Read ``t,left,right`` (s, m, m) from a CSV with a header; one profile per wheel column.
+
+    Header cells may carry a unit in brackets (``t [s]``, ``left [mm]``), converted to SI;
+    lines starting with ``#`` are comments.  Every problem is a one-line :class:`DataError`
+    naming the file and the line and column.
+    """
+    from .units import UnitError, to_si
+    src = str(path)
     path = Path(path)
     try:
-        lines = path.read_text(encoding="utf-8").splitlines()
+        raw = path.read_bytes()
     except FileNotFoundError:
-        raise DataError(f"road profile {path} not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DataError(f"road profile {path} cannot be read: {exc}") from None
-    if not lines:
-        raise DataError(f"road profile {path}: file is empty")
-    header = [h.strip() for h in lines[0].split(",")]
+        raise DataError(f"road profile {src} not found") from None
+    except IsADirectoryError:
+        raise DataError(f"road profile {src} is a directory, not a CSV file") from None
+    except (OSError, ValueError) as exc:
+        raise DataError(f"road profile {src} cannot be read: {getattr(exc, 'strerror', None) or exc}") from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise DataError(f"road profile {src}: line {line}: not UTF-8 text") from None
+    lines = text.split("\n")
+    numbered = [(k + 1, ln.rstrip("\r")) for k, ln in enumerate(lines)
+                if ln.strip() and not ln.lstrip().startswith("#")]
+    if not numbered:
+        raise DataError(f"road profile {src}: file is empty")
+    hline, head = numbered[0]
+    header, factors = [], []
+    for j, cell in enumerate(head.split(",")):
+        cell = cell.strip().strip('"').strip()
+        name, unit = cell, ""
+        if cell.endswith("]") and "[" in cell:
+            name, unit = cell[:-1].split("[", 1)
+            name, unit = name.strip(), unit.strip()
+        dim = "s" if j == 0 else "m"
+        try:
+            factors.append(to_si(f"1 {unit}", dim) if unit else 1.0)
+        except UnitError as exc:
+            raise DataError(f"road profile {src}: line {hline}, column {j + 1} ('{name}'): "
+                            f"{exc}") from None
+        header.append(name)
     if header[0] != "t":
-        raise DataError(f"road profile {path}: first column must be 't' (s), found '{header[0]}'")
+        raise DataError(f"road profile {src}: line {hline}: first column must be 't' (s), "
+                        f"found {header[0]!r}")
+    for j, name in enumerate(header):
+        if name in header[:j]:
+            raise DataError(f"road profile {src}: line {hline}: column {j + 1} repeats the name "
+                            f"{name!r}")
     missing = [w for w in wheels if w not in header]
     if missing:
-        raise DataError(f"road profile {path}: missing column(s) {', '.join(missing)} (header: {','.join(header)})")
-    rows = []
-    for lineno, line in enumerate(lines[1:], start=2):
-        if not line.strip():
-            continue
+        raise DataError(f"road profile {src}: missing column(s) {', '.join(missing)} "
+                        f"(header: {','.join(header)})")
+    rows, line_of = [], []
+    for lineno, line in numbered[1:]:
         cells = line.split(",")
         if len(cells) != len(header):
-            raise DataError(f"road profile {path}: line {lineno} has {len(cells)} values, header has {len(header)}")
-        try:
-            rows.append([float(c) for c in cells])
-        except ValueError:
-            raise DataError(f"road profile {path}: line {lineno} has a value that is not a number") from None
+            raise DataError(f"road profile {src}: line {lineno} has {len(cells)} values, "
+                            f"header has {len(header)}")
+        vals = []
+        for j, cell in enumerate(cells):
+            c = cell.strip()
+            try:
+                if "_" in c:  # float() accepts 1_000, a CSV number does not
+                    raise ValueError(c)
+                v = float(c)
+            except ValueError:
+                what = "an empty cell" if not c else repr(c[:20])
+                raise DataError(f"road profile {src}: line {lineno} has a value that is not a "
+                                f"number: column {j + 1} ('{header[j]}') is {what}") from None
+            if not math.isfinite(v):
+                raise DataError(f"road profile {src}: line {lineno}, column {j + 1} "
+                                f"('{header[j]}'): non-finite value {c!r}")
+            vals.append(v * factors[j])
+        rows.append(vals)
+        line_of.append(lineno)
+    if len(rows) < 2:
+        raise DataError(f"road profile {src}: needs at least two rows of data, found {len(rows)}")
     data = np.array(rows)
-    if len(data) < 2:
-        raise DataError(f"road profile {path}: needs at least two rows of data")
-    return {w: TabulatedProfile(data[:, 0], data[:, header.index(w)], f"{path}:{w}") for w in wheels}
+    return {w: TabulatedProfile(data[:, 0], data[:, header.index(w)], f"{src}:{w}",
+                                where=lambda k: f"line {line_of[k]}") for w in wheels}
+
+
+class RoadSum(RoadInput):
+    """The sum of several road inputs under one tyre (e.g. a step, then bumps): r = sum of r_k."""
+
+    def __init__(self, parts):
+        self.parts = list(parts)
+        if not self.parts or not all(isinstance(p, RoadInput) for p in self.parts):
+            raise ParameterError("RoadSum needs one or more road inputs")
+
+    def value(self, t):
+        return sum(p.value(t) for p in self.parts)
+
+    def rate(self, t):
+        return sum(p.rate(t) for p in self.parts)
+
+    @property
+    def events(self):
+        return sorted(e for p in self.parts for e in p.events)
+
+    @property
+    def amplitude(self):
+        """Largest |r| [m]: the parts are constant outside their events, so sampling each event
+        finely (and the constant values after it) finds the maximum to ~1e-5 of it."""
+        ts = [0.0]
+        for a, b in self.events:
+            ts.extend(np.linspace(a, b, 401).tolist() if b > a else [a])
+            ts.append(b + 1e-9)
+        return max(abs(self.value(t)) for t in ts)
+
+    def __repr__(self):
+        return f"RoadSum({self.parts!r})"
 
 
 def case_inputs(case: str, height: float, rise_time: float = 0.005, t0: float = 0.0) -> dict[str, RoadInput]:

@@ -42,27 +42,57 @@ class UnitError(ValueError):
     """A quantity string with an unknown unit or a unit of the wrong dimension."""
 
 
+#: how a TOML/Python value of the wrong type is named in messages ("got a table")
+_TYPE_NAMES = {"str": "a string", "int": "an integer", "float": "a number", "bool": "a boolean",
+               "dict": "a table", "list": "an array", "tuple": "an array", "NoneType": "nothing",
+               "date": "a date", "datetime": "a date-time", "time": "a time of day"}
+
+
+def type_name(value) -> str:
+    """A user's word for the type of ``value`` (TOML vocabulary: table, array, date...)."""
+    name = type(value).__name__
+    return _TYPE_NAMES.get(name, f"a {name}")
+
+
+def show(value, limit: int = 40) -> str:
+    """``repr(value)`` shortened to ``limit`` characters, control characters escaped, so that a
+    message about any value stays one readable line."""
+    if isinstance(value, bool):  # TOML spelling: the user wrote true/false
+        return "true" if value else "false"
+    if isinstance(value, int) and abs(value) > 10 ** 15:
+        return f"{float(value):.3g}" if abs(value) < 10 ** 308 else "a number beyond 1e308"
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 5] + "...." + text[-1]
+
+
 def to_si(value, dimension: str) -> float:
     """Return ``value`` in SI: a number is taken as SI, ``"7.07 mm"`` is converted.
 
     Raises :class:`UnitError` (message without the parameter name; the caller adds it).
     """
     if isinstance(value, bool):
-        raise UnitError(f"expected a number in {dimension}, got {value!r}")
+        raise UnitError(f"expected a number in {dimension}, got {'true' if value else 'false'}")
     if isinstance(value, (int, float)):
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:  # a TOML integer beyond the float range
+            raise UnitError(f"expected a number in {dimension}, got an integer beyond 1e308") from None
     if not isinstance(value, str):
-        raise UnitError(f"expected a number in {dimension}, got {type(value).__name__}")
+        raise UnitError(f"expected a number in {dimension}, got {type_name(value)}")
     m = _QUANTITY.match(value)
     if not m:
-        raise UnitError(f"expected a number in {dimension} or '<number> <unit>', got {value!r}")
+        raise UnitError(f"expected a number in {dimension} or '<number> <unit>', got {show(value)}")
     number, unit = float(m.group(1)), m.group(2)
     table = _UNITS.get(dimension, {dimension: 1.0})
     if unit == "":
         return number
+    if dimension == "1" and unit not in table:
+        raise UnitError(f"expected a plain number without a unit, got unit {show(unit)}")
     if unit in table:
         return number * table[unit]
     for dim, units in _UNITS.items():
         if unit in units:
             raise UnitError(f"unit '{unit}' is a {dim} unit, expected {dimension}")
-    raise UnitError(f"unknown unit '{unit}' (expected {dimension}: {', '.join(table)})")
+    close = [u for u in table if u.casefold() == unit.casefold()]
+    hint = f"; did you mean '{close[0]}'?" if close else ""
+    raise UnitError(f"unknown unit {show(unit)} (expected {dimension}: {', '.join(table)}{hint})")
