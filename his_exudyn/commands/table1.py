@@ -1,0 +1,107 @@
+"""``his-exudyn table1``: the paper's Table 1 side by side, with errors and figures."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from ._common import add_params_arguments, load_params
+
+
+def add_arguments(p):
+    p.add_argument("--out", metavar="DIR", default="out/table1",
+                   help="output folder (default out/table1)")
+    add_params_arguments(p)
+    p.add_argument("--method", choices=["svm", "era"], default="svm",
+                   help="identification method (default svm, the paper's state variable method)")
+    p.add_argument("--order", type=int, default=None, metavar="N",
+                   help="identification model order (default 16: the multibody modes plus the "
+                        "fluid poles the displacements see)")
+    p.add_argument("--height", type=float, default=0.05, metavar="H",
+                   help="bump height of the paper's transient column [m] (default 0.05)")
+    p.add_argument("--small-height", type=float, default=0.002, metavar="H",
+                   help="small bump for the small-amplitude limit [m] (default 0.002)")
+    p.add_argument("--no-amplitude", action="store_true", help="skip the amplitude study")
+    p.add_argument("--no-plots", action="store_true", help="tables only")
+    p.add_argument("--json", action="store_true", help="print the results as one JSON object")
+
+
+def run(args) -> int:
+    import json
+    from ..fileio import write_csv, write_json, write_text
+    from ..report.table1 import reproduce
+    t0 = time.perf_counter()
+    params = load_params(args)
+    out = Path(args.out)
+    log = sys.stderr if args.json else sys.stdout
+    from ..errors import ParameterError
+    from ..report.table1 import TABLE1_ORDER
+    order = TABLE1_ORDER if args.order is None else args.order
+    if order < 2:
+        raise ParameterError(f"--order = {order} must be at least 2")
+    result = reproduce(params, heights=(args.height, args.small_height), method=args.method,
+                       order=order)
+    write_text(out / "table1.md", result.markdown())
+    header, rows = result.csv_rows()
+    write_csv(out / "table1.csv", header, rows)
+    study = None
+    if not args.no_amplitude:
+        from ..report import amplitude
+        study = amplitude.run(params, method=args.method, order=order, eigen=result.eigen,
+                              responses=result.responses)
+        write_text(out / "amplitude.md", study.markdown())
+        h, r = study.rows()
+        write_csv(out / "amplitude.csv", h, r)
+    if not args.no_plots:
+        _figures(result, study, out)
+    summary = _summary_dict(result, study)
+    write_json(out / "table1.json", summary)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(result.markdown(), file=log)
+        if study is not None:
+            print(study.markdown(), file=log)
+    print(f"wrote {out}/table1.md, table1.csv, table1.json"
+          + (", amplitude.*" if study else "") + ("" if args.no_plots else ", figures")
+          + f" in {time.perf_counter() - t0:.1f} s", file=sys.stderr if args.json else log)
+    return 0
+
+
+def _figures(result, study, out: Path):
+    from ..identification import plot_stabilisation, stabilisation
+    from ..report.figures import plot_amplitude, plot_mode_shapes, plot_pole_map
+    from ..report.plots import plot_response
+    from ..report.table1 import T_START, identification_channels
+    h = result.heights[0]
+    plot_response(result.responses[("bounce", h)], out / "fig3_bounce_response.png",
+                  f"bounce input: +{h:g} m under both tyres (paper Fig. 3)")
+    plot_response(result.responses[("roll", h)], out / "fig4_roll_response.png",
+                  f"roll input: +{h:g} m left, -{h:g} m right (paper Fig. 4)")
+    plot_pole_map(result, out / "pole_map.png")
+    plot_mode_shapes(result, out / "mode_shapes.png")
+    for case in ("bounce", "roll"):
+        resp = result.responses[(case, h)]
+        rec = resp.record(identification_channels(resp))
+        diag = stabilisation(rec, method=result.method, t_start=T_START, orders=range(2, 33, 2))
+        plot_stabilisation(diag, out / f"stabilisation_{case}.png",
+                           title=f"stabilisation diagram, {case} case, {h:g} m ({result.method})",
+                           f_max_hz=40.0)
+    if study is not None:
+        plot_amplitude(study, out / "amplitude.png")
+
+
+def _summary_dict(result, study):
+    def lam(z):
+        return [z.real, abs(z.imag)] if z is not None else None
+    d = {"method": result.method, "heights": list(result.heights),
+         "eigen": {n: lam(result.eigen.mode(n).eigenvalue) for n in ("bounce", "roll", "hop1", "hop2")},
+         "identified": {f"{h:g}": {n: lam(v[0]) for n, v in result.identified[h].items()}
+                        for h in result.heights},
+         "errors": result.eigenvalue_errors()}
+    if result.tmm is not None:
+        d["tmm"] = {n: lam(result.tmm.mode(n).eigenvalue) for n in ("bounce", "roll", "hop1", "hop2")}
+    if study is not None:
+        d["amplitude"] = [dict(zip(study.rows()[0], r)) for r in study.rows()[1]]
+    return d
