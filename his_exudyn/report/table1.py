@@ -110,6 +110,10 @@ class Table1Result:
             out.append((name, "f_n = |lambda|/2pi [Hz]", abs(pf.eigenvalue) / 2 / math.pi,
                         abs(pt.eigenvalue) / 2 / math.pi,
                         [abs(c[1]) / 2 / math.pi if c[1] is not None else math.nan for c in cols]))
+            macs = [1.0] + ([1.0] if self.tmm is not None else []) + [
+                self.identified[h][name][2] if name in self.identified[h] else math.nan
+                for h in self.heights]
+            out.append((name, "MAC with eigen-analysis", math.nan, math.nan, macs))
             out.append((name, "f_d = |Im lambda|/2pi [Hz]", abs(pf.eigenvalue.imag) / 2 / math.pi,
                         abs(pt.eigenvalue.imag) / 2 / math.pi,
                         [abs(c[1].imag) / 2 / math.pi if c[1] is not None else math.nan for c in cols]))
