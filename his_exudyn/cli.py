@@ -55,17 +55,38 @@ def _module(name: str):
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    module = _module(args.command)
     try:
-        return int(_module(args.command).run(args) or 0)
+        code = int(module.run(args) or 0)
     except HisError as exc:
         if getattr(args, "debug", False):
             raise
         for line in exc.lines:
             print(f"error: {line}", file=sys.stderr)
-        return exc.exit_code
+        code = exc.exit_code
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
-        return 130
+        code = 130
+    if argv is None and getattr(module, "FAST_EXIT", False):
+        _exit_now(code)
+    return code
+
+
+def _exit_now(code: int) -> None:
+    """End the console program without the interpreter's teardown.
+
+    Finalising numpy's and Exudyn's modules takes ~35 ms, a tenth of a whole ``simulate`` run.
+    Only for a command that declares ``FAST_EXIT = True`` (its outputs are complete, closed
+    files when ``run`` returns: nothing is left for finalizers or atexit handlers), and only
+    when ``main`` runs as the program (``argv is None``), never when it is called as a function.
+    """
+    import os
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):   # closed or broken pipe: nothing more can be said
+            pass
+    os._exit(code)
 
 
 if __name__ == "__main__":

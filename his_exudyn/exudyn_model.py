@@ -5,14 +5,22 @@ network is one ``NodeGenericODE1`` whose coordinates are the network states, sca
 (pressure deviation from the mean in MPa, flows in l/s) so that solver tolerances mean the
 same for metres and pascals.  Two kinds of user function couple them:
 
-* ``ObjectGenericODE1.rhsUserFunction``: the network's vectorised right-hand side, with strut
-  compressions and rates read from the current mechanical coordinates;
+* ``ObjectGenericODE1.rhsUserFunction``: the network's right-hand side, folded into one
+  matrix product plus the accumulator compliances (:mod:`his_exudyn.hydraulics.fast`), with
+  the strut compressions and rates from one read of the mechanical coordinates;
 * a zero-stiffness ``ObjectConnectorCartesianSpringDamper`` per strut whose
-  ``springForceUserFunction`` returns the strut's pressure force ``G^T (p - p_ambient)``.
+  ``springForceUserFunction`` returns the strut's pressure force ``G^T (p - p_ambient)``,
+  two multiply-adds on the ODE1 coordinates.
+
+These run at every Newton residual (about 10^4 times per simulated second), so they avoid
+per-call numpy work on tiny arrays: about 11 us per residual for all five user functions of
+the half-car.  :class:`NewtonMatrix` gives the implicit solver its Newton matrix, cross
+terms included, from the template's analytic derivatives.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -24,6 +32,7 @@ from exudyn.itemInterface import (LoadCoordinate, LoadForceVector, MarkerBodyPos
                                   ObjectConnectorCoordinateSpringDamper, ObjectGenericODE1,
                                   ObjectMass1D, ObjectRigidBody2D, SensorNode)
 
+from .hydraulics.fast import ScaledNetworkRHS
 from .road import RoadInput
 
 #: rotation that points a Mass1D's axis along global y (wheels move vertically)
@@ -44,6 +53,9 @@ class ExudynVehicle:
     scale: np.ndarray         # fluid state = x0 + scale * exudyn coordinates
     sensors: dict = field(default_factory=dict)
     ode2_index: np.ndarray | None = None
+    fluid_rhs: ScaledNetworkRHS | None = None   # the ODE1 right-hand side (scaled states)
+    kinematics: object = None  # f(u, v) -> (z, zdot) from Exudyn ODE2 coordinates and velocities
+    strut_rows: object = None  # optional vectorised strut kinematics f(Q, QD) -> (Z, ZD) on records
 
     def finalize_indices(self):
         """Global ODE2 indices of the DOFs (valid after mbs.Assemble())."""
@@ -62,38 +74,66 @@ class ExudynVehicle:
         return self.dof_sign * u[i], self.dof_sign * v[i]
 
 
-def add_fluid_network(mbs, template, handle: ExudynVehicle) -> None:
-    """Add the network's ODE1 node/object; strut kinematics come from ``handle.dof_state``."""
+def add_fluid_network(mbs, template, handle: ExudynVehicle, kinematics=None) -> None:
+    """Add the network's ODE1 node/object.
+
+    kinematics: optional ``f(u, v) -> (z, zdot)`` from Exudyn's ODE2 coordinates and velocities
+    (a template's closed form, built where its Exudyn layout is known); default: the template's
+    ``strut_kinematics`` on the DOFs mapped through ``handle.ode2_index``.
+    """
     net = template.network
     nf = net.n_states
     handle.x0 = net.equilibrium_state()
     handle.scale = net.scale.copy()
+    handle.fluid_rhs = ScaledNetworkRHS(net, handle.x0, handle.scale)
     n_ode1 = mbs.AddNode(NodeGenericODE1(referenceCoordinates=[0.0] * nf,
                                          initialCoordinates=[0.0] * nf,
                                          numberOfODE1Coordinates=nf))
     handle.ode1_node = n_ode1
-    x0, scale, inv_scale = handle.x0, handle.scale, 1.0 / handle.scale
-    kin, rhs = template.strut_kinematics, net.rhs
+    rhs = handle.fluid_rhs.function
+    kin = handle.kinematics = kinematics or _template_kinematics(handle)
+    sd = mbs.systemData
 
     def fluid_rhs(mbs_, t, itemNumber, xi):
-        q, qd = handle.dof_state()
-        z, zd = kin(q, qd)
-        return (rhs(x0 + scale * np.asarray(xi), z, zd) * inv_scale).tolist()
+        # one read of the mechanical state per call (not one per quantity)
+        z, zd = kin(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t())
+        return rhs(xi, z, zd)
 
     mbs.AddObject(ObjectGenericODE1(nodeNumbers=[n_ode1], rhsUserFunction=fluid_rhs))
 
 
-def _strut_force_function(handle: ExudynVehicle, column: np.ndarray, p_offset: float):
-    """springForceUserFunction returning the strut's pressure force (on marker 0 = body)."""
-    idx = np.flatnonzero(column)
-    coef = column[idx]
-    x0, scale = handle.x0[idx], handle.scale[idx]
-    const = -p_offset * coef.sum()
+def _template_kinematics(handle: ExudynVehicle):
+    """Strut (z, zdot) from Exudyn coordinates through the template's own kinematics."""
+    kin = handle.template.strut_kinematics
 
-    def force(mbs_, t, itemNumber, displacement, velocity, stiffness, damping, offset):
-        xi = mbs_.GetNodeOutput(handle.ode1_node, exu.OutputVariableType.Coordinates)
-        p = x0 + scale * np.asarray(xi)[idx]
-        return [0.0, float(coef @ p) + const, 0.0]
+    def f(u, v):
+        if handle.ode2_index is None:  # first call after mbs.Assemble()
+            handle.finalize_indices()
+        i, s = handle.ode2_index, handle.dof_sign
+        return kin(s * u[i], s * v[i])
+
+    return f
+
+
+def _strut_force_function(handle: ExudynVehicle, F0: float, terms: list[tuple[int, float]]):
+    """springForceUserFunction returning a strut's pressure force (on marker 0 = body).
+
+    The force is linear in the fluid states, F = F0 + sum(c_k xi_k) over the strut's chamber
+    pressures (:meth:`ScaledNetworkRHS.strut_force_terms`): two multiply-adds per call instead
+    of rescaling the whole ODE1 vector.
+    """
+    sd = handle.mbs.systemData
+    offset: list[int] = []
+
+    def force(mbs_, t, itemNumber, displacement, velocity, stiffness, damping, offset_):
+        if not offset:  # global ODE1 index of the fluid node, known once the system is assembled
+            offset.append(int(sd.GetNodeLTGODE1(handle.ode1_node)[0]))
+        xi = sd.GetODE1Coordinates()   # current (Newton / stage) state
+        o = offset[0]
+        f = F0
+        for i, c in terms:
+            f += c * xi[o + i]
+        return [0.0, float(f), 0.0]
 
     return force
 
@@ -144,19 +184,48 @@ def build_halfcar(template, mbs, road: dict[str, RoadInput]) -> ExudynVehicle:
         # strut (cylinder) between body mount and wheel: pressure force from the fluid states
         xc = template.bc if side == "left" else -template.bc
         m_bc = mbs.AddMarker(MarkerBodyPosition(bodyNumber=o_body, localPosition=[xc, 0.0, 0.0]))
-        struts.append((m_bc, m_wp, template.network.G[:, j]))
+        struts.append((m_bc, m_wp, j))
     handle.dof_coords = [(wheel_nodes[0], 0), (wheel_nodes[1], 0), (n_body, 1), (n_body, 2)]
     handle.body_node, handle.wheel_nodes = n_body, wheel_nodes
-    add_fluid_network(mbs, template, handle)
-    nn = template.network.n_nodes
-    for m_bc, m_wp, column in struts:
-        full = np.zeros(template.network.n_states)
-        full[:nn] = column
+    kin = _halfcar_kinematics(handle, template.bc)
+    handle.strut_rows = kin.rows
+    add_fluid_network(mbs, template, handle, kin)
+    for (m_bc, m_wp, _), (F0, terms) in zip(struts, handle.fluid_rhs.strut_force_terms()):
         mbs.AddObject(ObjectConnectorCartesianSpringDamper(
             markerNumbers=[m_bc, m_wp], stiffness=[0.0, 0.0, 0.0], damping=[0.0, 0.0, 0.0],
-            springForceUserFunction=_strut_force_function(handle, full,
-                                                          template.network.ambient_pressure)))
+            springForceUserFunction=_strut_force_function(handle, F0, terms)))
     return handle
+
+
+def _halfcar_kinematics(handle: ExudynVehicle, bc: float):
+    """Strut compressions and rates of the half-car from Exudyn coordinates, in floats.
+
+    The same exact 2-D geometry as ``HalfCarRollPlane.strut_kinematics`` (wheel minus body
+    mount at +-bc; DOF signs are +1 in this layout), without building small arrays: it runs at
+    every residual.  ``kin.rows(Q, QD)`` evaluates it on whole records (template DOFs in
+    columns) for the result arrays.
+    """
+    idx: list[int] = []
+
+    def strut(wl, wr, yb, th, vwl, vwr, vyb, vth, sin, cos):
+        s, c = bc * sin(th), bc * cos(th)
+        return (wl - yb - s, wr - yb + s), (vwl - vyb - c * vth, vwr - vyb + c * vth)
+
+    def kin(u, v):
+        if not idx:  # first call after mbs.Assemble(): global indices are known from then on
+            if handle.ode2_index is None:
+                handle.finalize_indices()
+            idx.extend(int(i) for i in handle.ode2_index)
+        a, b, c, d = idx
+        u, v = u.tolist(), v.tolist()   # Python floats: cheaper arithmetic than numpy scalars
+        return strut(u[a], u[b], u[c], u[d], v[a], v[b], v[c], v[d], math.sin, math.cos)
+
+    def rows(Q, QD):
+        z, zd = strut(*Q.T, *QD.T, np.sin, np.cos)
+        return np.column_stack(z), np.column_stack(zd)
+
+    kin.rows = rows
+    return kin
 
 
 def _vertical_mass(mbs, mass: float, x: float, h: float, g: float):
@@ -187,13 +256,91 @@ def build_quartercar(template, mbs, road: dict[str, RoadInput]) -> ExudynVehicle
     handle = ExudynVehicle(mbs, template, road, [(n_w, 0), (n_b, 0)], np.ones(2), -1,
                            np.zeros(0), np.zeros(0))
     add_fluid_network(mbs, template, handle)
-    column = np.zeros(template.network.n_states)
-    column[:template.network.n_nodes] = template.network.G[:, 0]
-    strut = _strut_force_function(handle, column, template.network.ambient_pressure)
+    (F0, terms), = handle.fluid_rhs.strut_force_terms()
+    strut = _strut_force_function(handle, F0, terms)
     mbs.AddObject(ObjectConnectorCoordinateSpringDamper(
         markerNumbers=[m_b, m_w], stiffness=0.0, damping=0.0,
         springForceUserFunction=lambda mbs_, t, i, u, v, k, d, o: strut(mbs_, t, i, u, v, k, d, o)[1]))
     return handle
+
+
+class NewtonMatrix:
+    """The Newton matrix of Exudyn's implicit solver, assembled from the template's analytic
+    derivatives instead of system-wide numerical differentiation.
+
+    Exudyn's generalized-alpha Newton step solves ``J dx = r`` with, for ODE2 rows (scaled by
+    ``s2 = beta h^2``) and ODE1 rows (trapezoidal rule)::
+
+        J = [[(1-am)/(1-af) M - s2 (dF/du + g' dF/dv),   -s2 dF/dxi     ],
+             [d(xi_t)/du + g' d(xi_t)/dv,                 d(xi_t)/dxi - 2/h]]
+
+    with ``g' = gamma/(h beta)`` (CSolverImplicitSecondOrder.ComputeNewtonJacobian).  The
+    mechanical derivatives come from ``applied_forces_jacobian`` and
+    ``strut_kinematics_jacobian`` of the template, the fluid ones from
+    :meth:`ScaledNetworkRHS.jacobian`.  Exact where the numerical one has O(1e-7) errors (which
+    breaks the mirror symmetry of the two circuits at the level of the Newton tolerance), at
+    a third of its cost (~35 us against ~100 us for the half-car).  Exudyn coordinates that are no template DOF (the body's lateral
+    coordinate) carry mass only.
+    """
+
+    def __init__(self, handle: ExudynVehicle, road: dict[str, RoadInput], mass_matrix):
+        sd = handle.mbs.systemData
+        self.n2, self.n1 = sd.ODE2Size(), sd.ODE1Size()
+        if sd.SystemSize() != self.n2 + self.n1:
+            raise ValueError("NewtonMatrix: models with algebraic (constraint) coordinates are "
+                             "not supported")
+        self.handle, self.template = handle, handle.template
+        if handle.ode2_index is None:
+            handle.finalize_indices()
+        self.idx = np.asarray(handle.ode2_index, int)
+        self.sign = np.asarray(handle.dof_sign, float)
+        self.fidx = self.n2 + np.asarray(sd.GetNodeLTGODE1(handle.ode1_node), int)
+        self.M = np.asarray(mass_matrix, float)
+        self.roads = [road[w] for w in self.template.wheels]
+        net = self.template.network
+        nn = net.n_nodes
+        rhs = handle.fluid_rhs
+        # strut forces F = F0 + Gs xi (exact: linear in the pressures)
+        self.Gs = np.zeros((len(net.struts), net.n_states))
+        self.Gs[:, :nn] = net.G.T * rhs.scale[None, :nn]
+        self.F0 = net.strut_forces(rhs.x0)
+        self.ii = np.ix_(self.idx, self.idx)
+        self.i_f = np.ix_(self.idx, self.fidx)
+        self.f_i = np.ix_(self.fidx, self.idx)
+        self.ff = np.ix_(self.fidx, self.fidx)
+        self.diag_f = (self.fidx, self.fidx)
+        self._base: tuple | None = None   # (alpha factors, zero matrix with the mass block)
+
+    def __call__(self, solver) -> np.ndarray:
+        """The matrix at the solver's current state, step size and time."""
+        sd = self.handle.mbs.systemData
+        h = solver.it.currentStepSize
+        beta, gamma, am, af = solver.newmarkBeta, solver.newmarkGamma, solver.alphaM, solver.alphaF
+        s2, gp = beta * h * h, gamma / (h * beta)
+        if self._base is None or self._base[0] != (am, af):
+            base = np.zeros((self.n2 + self.n1,) * 2)
+            base[:self.n2, :self.n2] = ((1.0 - am) / (1.0 - af)) * self.M   # betaPrime s2 M
+            self._base = ((am, af), base)
+        J = self._base[1].copy()
+        t = solver.it.currentTime
+        u, v = np.asarray(sd.GetODE2Coordinates()), np.asarray(sd.GetODE2Coordinates_t())
+        xi = np.asarray(sd.GetODE1Coordinates())[self.fidx - self.n2]
+        S = self.sign
+        q, qd = S * u[self.idx], S * v[self.idx]
+        r = np.array([w.value(t) for w in self.roads])
+        rd = np.array([w.rate(t) for w in self.roads])
+        tpl = self.template
+        Kq, Kqd, _, _, KF = tpl.applied_forces_jacobian(q, qd, r, rd, self.F0 + self.Gs @ xi)
+        Zq, Zdq, Zdqd = tpl.strut_kinematics_jacobian(q, qd)
+        z, zd = tpl.strut_kinematics(q, qd)
+        Jf, Jz, Jzd = self.handle.fluid_rhs.jacobian(xi, z, zd)
+        SS = S[:, None] * S[None, :]
+        J[self.ii] -= s2 * SS * (Kq + gp * Kqd)
+        J[self.i_f] = -s2 * S[:, None] * (KF @ self.Gs)
+        J[self.f_i] = (Jz @ Zq + Jzd @ (Zdq + gp * Zdqd)) * S[None, :]
+        J[self.ff] = Jf
+        J[self.diag_f] -= 2.0 / h
+        return J
 
 
 def add_sensors(handle: ExudynVehicle) -> dict:

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import csv
+import io
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .fileio import write_csv
+from .fileio import write_text
 
 
 @dataclass
@@ -33,10 +35,18 @@ class Response:
         return list(self.channels)
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write ``t,<channels...>`` with full precision (atomically)."""
+        """Write ``t,<channels...>`` with full precision (atomically).
+
+        Same text as :func:`~his_exudyn.fileio.write_csv` (shortest round-trip ``repr`` of each
+        float), formatted row by row without the csv module's per-value dispatch: formatting
+        the ~80,000 numbers of a 2 s run is most of a CLI run's output time.
+        """
         names = self.names
-        cols = np.column_stack([self.t] + [self.channels[n] for n in names])
-        return write_csv(path, ["t"] + names, cols.tolist())
+        cols = np.column_stack([self.t] + [self.channels[n] for n in names]).astype(float)
+        head = io.StringIO()
+        csv.writer(head, lineterminator="\n").writerow(["t"] + names)  # quotes odd names
+        body = "\n".join([",".join(map(repr, row)) for row in cols.tolist()])
+        return write_text(path, head.getvalue() + body + ("\n" if len(cols) else ""))
 
     def record(self, channels=("y_wl", "y_wr", "y_v", "theta"), t_start: float | None = None,
                t_end: float | None = None):

@@ -1,19 +1,28 @@
 """Nonlinear transient simulation with Exudyn's implicit solver, from static equilibrium.
 
-Integrator (measured, see README "Solver choice"): Exudyn's generalized-alpha solver, which
-integrates the fluid ODE1 states with the trapezoidal rule (A-stable, so the -3.5e4 1/s
-valve-chamber poles do not limit the step), with system-wide numerical differentiation so
-the Newton matrix contains the fluid/mechanical cross terms, and modified Newton (the
-Jacobian is reused while it converges).  Explicit solvers are stability-limited here
-(h |lambda| < ~3, i.e. h < 1e-4 s) and return "success" when they blow up.
+Integrator (measured, see README "Solver choice" and bench/bench_speed.py): Exudyn's
+generalized-alpha solver, which integrates the fluid ODE1 states with the trapezoidal rule
+(A-stable, so the -3.5e4 1/s valve-chamber poles do not limit the step), and modified Newton
+(the Jacobian is reused while it converges).  The Newton matrix, which must contain the
+fluid/mechanical cross terms, comes from the template's analytic derivatives
+(:class:`~his_exudyn.exudyn_model.NewtonMatrix`; system-wide numerical differentiation is the
+fallback with ``ANALYTIC_JACOBIAN = False``) and is refreshed every ``JACOBIAN_REFRESH_STEPS``
+steps when a step needed more than one iteration.  Explicit solvers are stability-limited
+here (h |lambda| < ~3, i.e. h < 1e-4 s) and return "success" when they blow up.
 
 The step is ``fine_step`` while a road input changes and for ``fine_window`` after it (the
 bump excites pipe modes at 130 and 255 Hz), and ``step_size`` elsewhere; the solver keeps its
-state across the change (one solver object, several ``SolveSteps`` calls).  Results are
-checked after the run: a non-finite state, a pressure beyond ``simulation.pressure_limit``,
-a strut beyond ``cylinder.travel_limit``, an emptied accumulator or a collapsed gas volume
-stop with a :class:`SimulationError` naming time and location; cavitation (a pressure below
-``fluid.vapour_pressure``) is a warning counted in the summary.
+state across the change (one solver object, several ``SolveSteps`` calls).  The response is
+recorded by a post-Newton user function on the ``output_step`` grid (no sensors).  Results
+are checked after the run: a non-finite state, a pressure beyond
+``simulation.pressure_limit``, a strut beyond ``cylinder.travel_limit``, an emptied
+accumulator or a collapsed gas volume stop with a :class:`SimulationError` naming time and
+location; cavitation (a pressure below ``fluid.vapour_pressure``) is a warning counted in
+the summary.  ``info["compute_time_s"]`` is the time from model assembly to the result
+arrays (imports excluded).
+
+Cost on the 2 s roll bump: 2495 steps, about 1.5 Newton iterations per step, each iteration
+one residual of five Python user functions (~11 us); Exudyn's default settings took 2.9.
 """
 
 from __future__ import annotations
@@ -30,6 +39,25 @@ from .errors import ParameterError, SimulationError
 from .params import Params
 from .response import Response
 from .road import RoadInput, case_inputs
+
+
+#: Newton stops when the residual norm has dropped by this factor from the predictor's
+#: (Exudyn's default is 1e-8).  Each iteration costs one residual, i.e. five Python user
+#: functions, about 11 us.  Measured on the 2 s roll and bounce bumps: 1e-7 gives the
+#: displacement and pressure errors of 1e-8 with 10-20 % fewer iterations; 1e-6 often stops
+#: after one iteration with an error that the conserved fluid mode integrates (stored oil
+#: drifting by 3e-4 of the gas swing on the bounce bump, against 2e-5 here).
+NEWTON_RELATIVE_TOLERANCE = 1e-7
+#: Modified Newton keeps its Jacobian while it converges, so one from the start of the run is
+#: still in use a second later with the accumulators far from their mean pressure: 2.5-3.5
+#: iterations per step.  It is refreshed after a step that needed more than one iteration, at
+#: most every this many steps: 1.3-1.5 iterations per step.  With the analytic Jacobian
+#: (~35 us, three residuals) 20 is the cheapest of 5..100 (counted residuals + Jacobians).
+JACOBIAN_REFRESH_STEPS = 20
+#: Newton matrix from the template's analytic derivatives (exudyn_model.NewtonMatrix) instead
+#: of Exudyn's system-wide numerical differentiation (~100 us, and its O(1e-7) errors break
+#: the mirror symmetry of the two circuits at the level of the Newton tolerance)
+ANALYTIC_JACOBIAN = True
 
 
 @dataclass
@@ -91,8 +119,10 @@ def simulate(params: Params, road: dict[str, RoadInput], t_end: float | None = N
     Returns a :class:`Response` with DOFs, DOF rates, road inputs, strut travels, all fluid
     states, accumulator gas volumes, and ``info`` (solver statistics, compute time, warnings).
     """
+    # imports first: the reported compute time excludes them (templates import their Exudyn
+    # builders lazily, so exudyn_model is named here)
     import exudyn as exu
-    from .exudyn_model import add_sensors
+    from .exudyn_model import NewtonMatrix
     from .vehicles import HalfCarRollPlane
 
     t_start_clock = time.perf_counter()
@@ -111,7 +141,6 @@ def simulate(params: Params, road: dict[str, RoadInput], t_end: float | None = N
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
     handle = vehicle.build_exudyn(mbs, road)
-    add_sensors(handle)
     mbs.Assemble()
     handle.finalize_indices()
 
@@ -119,11 +148,12 @@ def simulate(params: Params, road: dict[str, RoadInput], t_end: float | None = N
     ti = s.timeIntegration
     ti.verboseMode = 0
     s.solution.file.write = False
-    s.solution.sensors.writePeriod = sim["output_step"]
+    s.solution.sensors.writePeriod = sim["output_step"]   # sensors a template may add
     s.show.computationTime = False
     s.show.statistics = False
     ti.newton.numericalDifferentiation.doSystemWideDifferentiation = True
     ti.newton.useModifiedNewton = True
+    ti.newton.relativeTolerance = NEWTON_RELATIVE_TOLERANCE
     ti.generalizedAlpha.computeInitialAccelerations = True
 
     segments = step_schedule(road, t_end, sim["step_size"], sim["fine_step"], sim["fine_window"])
@@ -139,9 +169,49 @@ def simulate(params: Params, road: dict[str, RoadInput], t_end: float | None = N
     ti.startTime, ti.endTime = 0.0, first.t1
     ti.numberOfSteps = max(1, int(round((first.t1 - first.t0) / first.step)))
     solver = exu.MainSolverImplicitSecondOrder()
+    iteration = solver.it            # a live view of the solver's counters
+    # the record: the converged state of each step that reaches the next output time (and of
+    # the last step), one GetSystemState per sample; cheaper than seven SensorNode items
+    # (measured 7-12 % of the compute time) and on the exact output grid
+    system_state = mbs.systemData.GetSystemState    # [ODE2, ODE2_t, ODE1, AE, data]
+    dt_out = float(sim["output_step"])
+    tol = 1e-3 * min(dt_out, sim["step_size"], sim["fine_step"])
+    rec_t: list[float] = []
+    rec: list[list] = []
+    next_out = [dt_out]
+    since_refresh = [0]
+
+    def post_newton(mbs_, t):
+        if t >= next_out[0] - tol or t >= t_end - tol:
+            k = round(t / dt_out)
+            # the solver's time sums step sizes (0.0029999999999999988): report the grid time
+            rec_t.append(k * dt_out if abs(t - k * dt_out) < tol else t)
+            rec.append(system_state())
+            next_out[0] = (math.floor((t + tol) / dt_out) + 1) * dt_out
+        since_refresh[0] += 1
+        if since_refresh[0] >= JACOBIAN_REFRESH_STEPS and iteration.newtonSteps > 1:
+            mbs_.solverSignalJacobianUpdate = True   # used from the next step's first iteration
+            since_refresh[0] = 0
+        return [0.0, -1.0]   # no discontinuity, no step-size recommendation
+
+    mbs.SetPostNewtonUserFunction(post_newton)
+    if ANALYTIC_JACOBIAN:
+        matrix: list = []
+
+        def newton_jacobian(solver_, mbs_, settings_):
+            if not matrix:   # the mass matrix is known once the solver is initialised
+                matrix.append(NewtonMatrix(handle, road, solver_.GetSystemMassMatrix()))
+            solver_.SetSystemJacobian(matrix[0](solver_))
+            # Exudyn's own Jacobian routine clears the refresh request; a replacement must too
+            mbs_.solverSignalJacobianUpdate = False
+            return True
+
+        solver.SetUserFunctionComputeNewtonJacobian(mbs, newton_jacobian)
     show = progress
     try:
         solver.InitializeSolver(mbs, s)
+        rec_t.append(0.0)
+        rec.append(system_state())
         for k, ch in enumerate(chunks):
             if k > 0:
                 solver.it.endTime = ch.t1
@@ -172,28 +242,21 @@ def simulate(params: Params, road: dict[str, RoadInput], t_end: float | None = N
              "jacobian_evaluations": int(solver.it.newtonJacobiCount),
              "steps": int(sum(round((c.t1 - c.t0) / c.step) for c in chunks)),
              "segments": [(c.t0, c.t1, c.step) for c in segments]}
-    response = _collect(mbs, handle, vehicle, road, params)
+    response = _collect(mbs, handle, vehicle, road, np.array(rec_t), rec)
     response.info.update(stats)
     response.info["compute_time_s"] = time.perf_counter() - t_start_clock
     check_response(response, vehicle, params, label)
     return response
 
 
-def _collect(mbs, handle, vehicle, road, params) -> Response:
+def _collect(mbs, handle, vehicle, road, t, rec) -> Response:
+    """The Response from recorded times t and system states [u, v, xi, ...] per sample."""
     net = vehicle.network
-    fluid = mbs.GetSensorStoredData(handle.sensors["fluid"])
-    t = fluid[:, 0].copy()
-    # exact duplicates can appear at chunk boundaries: keep the first of each time
-    keep = np.r_[True, np.diff(t) > 1e-12]
-    t, fluid = t[keep], fluid[keep]
-    X = handle.x0 + handle.scale * fluid[:, 1:]
-    q = np.zeros((len(t), vehicle.n_dof))
-    qd = np.zeros_like(q)
-    for i, (node, k) in enumerate(handle.dof_coords):
-        u = mbs.GetSensorStoredData(handle.sensors[("u", node)])[keep]
-        v = mbs.GetSensorStoredData(handle.sensors[("v", node)])[keep]
-        q[:, i] = handle.dof_sign[i] * u[:, 1 + k]
-        qd[:, i] = handle.dof_sign[i] * v[:, 1 + k]
+    U, V, XI = (np.array([r[k] for r in rec]) for k in range(3))
+    fidx = np.asarray(mbs.systemData.GetNodeLTGODE1(handle.ode1_node), int)
+    X = handle.x0 + handle.scale * XI[:, fidx]
+    q = handle.dof_sign * U[:, handle.ode2_index]
+    qd = handle.dof_sign * V[:, handle.ode2_index]
     ch, units = {}, {}
     for i, (name, unit) in enumerate(zip(vehicle.dof_names, vehicle.dof_units)):
         ch[name], units[name] = q[:, i], unit
@@ -202,7 +265,10 @@ def _collect(mbs, handle, vehicle, road, params) -> Response:
     for w in vehicle.wheels:
         ch[f"r_{w}"] = np.array([road[w].value(ti) for ti in t])
         units[f"r_{w}"] = "m"
-    Z = np.array([vehicle.strut_kinematics(q[k], qd[k])[0] for k in range(len(t))])
+    if handle.strut_rows is not None:
+        Z = handle.strut_rows(q, qd)[0]
+    else:
+        Z = np.array([vehicle.strut_kinematics(q[k], qd[k])[0] for k in range(len(t))])
     for j, s in enumerate(vehicle.struts):
         ch[f"z_{s}"], units[f"z_{s}"] = Z[:, j], "m"
     for j, label in enumerate(net.labels):

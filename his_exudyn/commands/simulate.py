@@ -8,6 +8,10 @@ from pathlib import Path
 from ..errors import ParameterError
 from ._common import add_params_arguments, load_params
 
+#: the console program may skip the interpreter's teardown after ``run`` (see cli._exit_now):
+#: response.csv and response.png are written atomically and closed before ``run`` returns
+FAST_EXIT = True
+
 
 def add_arguments(p):
     p.add_argument("--case", choices=["bounce", "roll", "none"], default=None,

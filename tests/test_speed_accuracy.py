@@ -1,0 +1,112 @@
+"""The fast default simulation keeps its accuracy (issue 7); no timing is asserted here.
+
+The default configuration (refined steps around the road ramp, Newton relative tolerance and
+Jacobian refresh of his_exudyn.simulate, folded fluid right-hand side) is compared with a
+tight-tolerance scipy Radau integration of the same equations on the paper's 2 s bumps.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from his_exudyn import params as P
+from his_exudyn.hydraulics.fast import ScaledNetworkRHS
+from his_exudyn.vehicles import HalfCarRollPlane
+
+from conftest import cached_case, scipy_reference
+
+#: stated accuracy of the default configuration, relative to the reference's peak
+DISPLACEMENT_TOL = 1e-3   # roll and wheel travel (the issue's 0.1 %)
+PRESSURE_TOL = 1e-2       # node pressures, relative to the largest excursion from the mean
+ACCUMULATOR_TOL = 1e-3    # accumulator pressures (they set the gas spring), same measure
+OIL_DRIFT_TOL = 1e-4      # stored oil per circuit, relative to the gas-volume swing
+
+
+@pytest.mark.parametrize("case", ["roll", "bounce"])
+def test_default_configuration_is_within_the_stated_accuracy_of_a_tight_reference(case):
+    resp = cached_case(case, 0.05, 2.0)
+    ss, sol = scipy_reference(case, 0.05, 2.0)
+    assert np.allclose(resp.t, sol.t, atol=1e-9)
+    for i, name in ((3, "theta"), (0, "y_wl"), (1, "y_wr")):
+        ref = sol.y[i]
+        peak = np.abs(ref).max()
+        if name == "theta" and case == "bounce":
+            assert np.abs(resp[name]).max() < 1e-10   # not excited
+            continue
+        assert np.abs(resp[name] - ref).max() < DISPLACEMENT_TOL * peak, name
+    n, nn = ss.n, ss.net.n_nodes
+    P_ref = sol.y[2 * n:2 * n + nn]
+    swing = np.abs(P_ref - ss.net.mean_pressure).max()
+    for j, label in enumerate(ss.net.labels[:nn]):
+        tol = ACCUMULATOR_TOL if label.endswith("accumulator") else PRESSURE_TOL
+        assert np.abs(resp[label] - P_ref[j]).max() < tol * swing, label
+
+
+@pytest.mark.parametrize("case", ["roll", "bounce"])
+def test_newton_tolerance_keeps_the_stored_oil(case):
+    """An inexact Newton solve leaks oil through the conserved fluid mode: bounded here."""
+    resp = cached_case(case, 0.05, 2.0)
+    net = HalfCarRollPlane(P.default()).network
+    X, Z = resp.info["states"], resp.info["z"]
+    m = np.array([net.stored_oil(X[k], Z[k]) for k in range(0, len(X), 5)])
+    gas_swing = np.ptp(resp["V_gas_A.accumulator"])
+    assert np.abs(m - m[0]).max() < OIL_DRIFT_TOL * gas_swing
+
+
+def test_the_run_reports_its_cost():
+    """Counts, not times: the Jacobian refresh keeps modified Newton under two iterations per
+    step (Exudyn's defaults took three) without a Jacobian at every step."""
+    info = cached_case("roll", 0.05, 2.0).info
+    assert info["compute_time_s"] > 0
+    assert info["steps"] == sum(round((t1 - t0) / h) for t0, t1, h in info["segments"])
+    assert info["newton_iterations"] < 2 * info["steps"]
+    assert 1 < info["jacobian_evaluations"] < info["steps"] / 20
+
+
+@pytest.mark.parametrize("overrides", [
+    {}, {"pipes.elements_per_pipe": 3}, {"accumulator.law": "linear"},
+    {"accumulator.charge": "adiabatic"}, {"fluid.ambient_pressure": 1e5},
+    # not foldable: these take FluidNetwork.rhs itself
+    {"valves.cylinder_quadratic": 1e15}, {"fluid.bulk_modulus_slope": 8.0},
+    {"cylinder.volume_coupling": True},
+])
+def test_folded_right_hand_side_equals_the_network_equations(overrides):
+    net = HalfCarRollPlane(P.load(overrides=overrides)).network
+    f = ScaledNetworkRHS(net)
+    folded = not any(k in overrides for k in ("valves.cylinder_quadratic", "fluid.bulk_modulus_slope",
+                                                 "cylinder.volume_coupling"))
+    assert f.folded is folded
+    rng = np.random.default_rng(7)
+    for _ in range(10):
+        xi = rng.normal(size=net.n_states)
+        xi[:net.n_nodes] *= 0.5                       # +-0.5 MPa around the mean pressure
+        z, zd = rng.normal(size=2) * 0.03, rng.normal(size=2)
+        ref = net.rhs(f.x0 + f.scale * xi, z, zd) / f.scale
+        assert np.allclose(f(list(xi), z, zd), ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+        F = [F0 + sum(c * xi[i] for i, c in terms) for F0, terms in f.strut_force_terms()]
+        assert np.allclose(F, f.strut_forces(xi), rtol=1e-13, atol=1e-9)
+
+
+def test_closed_form_strut_kinematics_match_the_template():
+    import exudyn as exu
+    from his_exudyn.road import case_inputs
+    vehicle = HalfCarRollPlane(P.default())
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    handle = vehicle.build_exudyn(mbs, case_inputs("roll", 0.05, 0.005))
+    mbs.Assemble()
+    handle.finalize_indices()
+    rng = np.random.default_rng(3)
+    Q, QD = rng.normal(size=(20, 4)) * 0.05, rng.normal(size=(20, 4))
+    Q[:, 3] *= 4 * math.pi    # any roll angle: the geometry is exact
+    Z, ZD = handle.strut_rows(Q, QD)
+    n2 = mbs.systemData.ODE2Size()
+    for k in range(len(Q)):
+        z, zd = vehicle.strut_kinematics(Q[k], QD[k])
+        assert np.allclose(Z[k], z, rtol=0, atol=1e-15) and np.allclose(ZD[k], zd, rtol=0, atol=1e-14)
+        # the per-residual version the fluid user function uses, on Exudyn's coordinates
+        u, v = np.zeros(n2), np.zeros(n2)
+        u[handle.ode2_index], v[handle.ode2_index] = handle.dof_sign * Q[k], handle.dof_sign * QD[k]
+        zu, zdu = handle.kinematics(u, v)
+        assert np.allclose(zu, z, rtol=0, atol=1e-15) and np.allclose(zdu, zd, rtol=0, atol=1e-14)
