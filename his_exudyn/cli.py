@@ -67,6 +67,13 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("error: interrupted", file=sys.stderr)
         code = 130
+    except BrokenPipeError:
+        # the reader went away (``his-exudyn modes | head``): not an error of ours; point
+        # stdout at devnull so the interpreter's final flush does not raise again
+        import os
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        code = 141
     if argv is None and getattr(module, "FAST_EXIT", False):
         _exit_now(code)
     return code

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .checks import check_response
+from .checks import RunMonitor, check_response
 from .errors import ParameterError, SimulationError
 from .params import Params
 from .response import Response
@@ -54,6 +54,9 @@ NEWTON_RELATIVE_TOLERANCE = 1e-7
 #: most every this many steps: 1.3-1.5 iterations per step.  With the analytic Jacobian
 #: (~35 us, three residuals) 20 is the cheapest of 5..100 (counted residuals + Jacobians).
 JACOBIAN_REFRESH_STEPS = 20
+#: recorded samples between run-time checks (10 ms at the default 1 ms output): early stop
+#: for a run that leaves the model's validity, at ~1 % of the compute time
+MONITOR_EVERY = 10
 #: Newton matrix from the template's analytic derivatives (exudyn_model.NewtonMatrix) instead
 #: of Exudyn's system-wide numerical differentiation (~100 us, and its O(1e-7) errors break
 #: the mirror symmetry of the two circuits at the level of the Newton tolerance)
@@ -180,14 +183,25 @@ def simulate(params: Params, road: dict[str, RoadInput], t_end: float | None = N
     rec: list[list] = []
     next_out = [dt_out]
     since_refresh = [0]
+    # run-time checks on every MONITOR_EVERY-th recorded sample stop a run that leaves the
+    # model's validity early; check_response still checks every sample afterwards
+    monitor = RunMonitor(vehicle, params, label)
+    fidx = np.asarray(mbs.systemData.GetNodeLTGODE1(handle.ode1_node), int)
+    oidx, sign = handle.ode2_index, handle.dof_sign
 
     def post_newton(mbs_, t):
         if t >= next_out[0] - tol or t >= t_end - tol:
             k = round(t / dt_out)
             # the solver's time sums step sizes (0.0029999999999999988): report the grid time
             rec_t.append(k * dt_out if abs(t - k * dt_out) < tol else t)
-            rec.append(system_state())
+            state = system_state()
+            rec.append(state)
             next_out[0] = (math.floor((t + tol) / dt_out) + 1) * dt_out
+            if len(rec) % MONITOR_EVERY == 0:
+                u, v, xi = (np.asarray(state[j]) for j in range(3))
+                if not monitor.check(t, handle.x0 + handle.scale * xi[fidx], sign * u[oidx],
+                                     sign * v[oidx]):
+                    iteration.endTime = t     # ends SolveSteps after this step
         since_refresh[0] += 1
         if since_refresh[0] >= JACOBIAN_REFRESH_STEPS and iteration.newtonSteps > 1:
             mbs_.solverSignalJacobianUpdate = True   # used from the next step's first iteration
@@ -219,6 +233,11 @@ def simulate(params: Params, road: dict[str, RoadInput], t_end: float | None = N
                 solver.it.minStepSize = min(solver.it.minStepSize, ch.step)
                 solver.it.maxStepSize = max(ch.step, 1e-12)
             ok = solver.SolveSteps(mbs, s)
+            if monitor.problem:
+                # the samples so far name the first crossing, not just the checked sample
+                partial = _collect(mbs, handle, vehicle, road, np.array(rec_t), rec)
+                check_response(partial, vehicle, params, label)
+                raise SimulationError(monitor.problem)
             if not ok:
                 raise SimulationError(
                     f"{label or 'simulation'}: the implicit solver did not converge at "
