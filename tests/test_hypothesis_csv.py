@@ -72,7 +72,10 @@ def csv_records(draw, header=None):
         elif d == "text_cell":
             rows[k][j] = draw(st.sampled_from(["x", "1,5", "1_000", "0x10", "--1", "1e", "true", "\"3\""]))
         elif d == "time_jitter":
-            if not (len(rows) > 2 and rows[max(k, 1)]):
+            # skip when the time cell is gone or was already damaged: jitter would repair it
+            cell_damaged = j == 0 and max(k, 1) == k and any(
+                a in ("nan_cell", "empty_cell", "text_cell") for a in applied[:-1])
+            if not (len(rows) > 2 and rows[max(k, 1)]) or cell_damaged:
                 applied.pop()
                 continue
             rows[max(k, 1)][0] = repr(float(t[max(k, 1)] + dt * draw(st.sampled_from([0.3, -0.3, 1e-3]))))

@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..poles import PoleProperties
+
 
 def paper_convention(c: complex) -> tuple[float, float]:
     """The paper's printed (magnitude, phase in deg) of a shape coefficient.
@@ -39,7 +41,7 @@ def paper_convention(c: complex) -> tuple[float, float]:
 
 
 @dataclass
-class Mode:
+class Mode(PoleProperties):
     """One mode (one pole of a complex pair, Im >= 0, or one real pole)."""
 
     eigenvalue: complex
@@ -59,19 +61,6 @@ class Mode:
     @property
     def is_oscillatory(self) -> bool:
         return abs(self.eigenvalue.imag) > 1e-9 * max(abs(self.eigenvalue), 1e-300)
-
-    @property
-    def f_n_hz(self) -> float:
-        return abs(self.eigenvalue) / (2 * math.pi)
-
-    @property
-    def f_d_hz(self) -> float:
-        return abs(self.eigenvalue.imag) / (2 * math.pi)
-
-    @property
-    def zeta(self) -> float:
-        a = abs(self.eigenvalue)
-        return -self.eigenvalue.real / a if a > 0 else 0.0
 
     @property
     def time_constant(self) -> float:

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, replace
 from typing import Mapping, Sequence
 
 from ..errors import HisError
+from ..poles import PoleProperties
 
 HEAVY_DAMPING = 0.8  # flag only: heavily damped modes are physical here (hop 2, zeta ~0.93)
 WEAK_CONTRIBUTION = 0.01  # flag modes whose share of the response RMS is below 1 %
@@ -48,7 +49,7 @@ def polar_deg(z: complex) -> tuple[float, float]:
 
 
 @dataclass(frozen=True)
-class IdentifiedMode:
+class IdentifiedMode(PoleProperties):
     """An oscillatory mode: pole ``eigenvalue`` [1/s] (Im > 0) and complex ``shape``."""
 
     eigenvalue: complex
@@ -56,26 +57,6 @@ class IdentifiedMode:
     name: str | None = None
     flags: tuple[str, ...] = ()
     contribution: float | None = None  # share of the fitted response RMS (0..1)
-
-    @property
-    def wn(self) -> float:
-        """Undamped natural angular frequency |lambda| [rad/s]."""
-        return abs(self.eigenvalue)
-
-    @property
-    def zeta(self) -> float:
-        """Damping ratio -Re(lambda)/|lambda| [-]."""
-        return -self.eigenvalue.real / abs(self.eigenvalue)
-
-    @property
-    def f_n_hz(self) -> float:
-        """Undamped natural frequency |lambda|/2pi [Hz]."""
-        return abs(self.eigenvalue) / (2 * math.pi)
-
-    @property
-    def f_d_hz(self) -> float:
-        """Damped natural frequency |Im(lambda)|/2pi [Hz]."""
-        return abs(self.eigenvalue.imag) / (2 * math.pi)
 
     def shape_vector(self, channels: Sequence[str]):
         """The shape as a complex numpy vector in ``channels`` order."""
