@@ -87,7 +87,7 @@ def _figures(result, study, out: Path):
         diag = stabilisation(rec, method=result.method, t_start=T_START, orders=range(2, 33, 2))
         plot_stabilisation(diag, out / f"stabilisation_{case}.png",
                            title=f"stabilisation diagram, {case} case, {h:g} m ({result.method})",
-                           f_max_hz=40.0)
+                           f_max_hz=40.0, used_order=result.order)
     if study is not None:
         plot_amplitude(study, out / "amplitude.png")
 

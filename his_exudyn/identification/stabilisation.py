@@ -143,11 +143,12 @@ _STYLE = {  # status -> (marker, colour, label)
 
 
 def plot_stabilisation(diagram: StabilisationDiagram, path, title: str | None = None,
-                       f_max_hz: float | None = None) -> Path:
+                       f_max_hz: float | None = None, used_order: int | None = None) -> Path:
     """Save the stabilisation diagram (natural frequency vs order) as an image at ``path``.
 
     Real poles are drawn at their |lambda|/2pi as diamonds (filled when stable).  ``f_max_hz`` limits
     the frequency axis (default: 1.2 x the highest stable pole, at most Nyquist).
+    ``used_order`` marks the order an analysis used instead of identify's default.
     """
     try:
         from matplotlib.figure import Figure  # no pyplot: no GUI backend, no global state
@@ -168,7 +169,9 @@ def plot_stabilisation(diagram: StabilisationDiagram, path, title: str | None = 
             ax.scatter([p.f_n_hz for p in real], [p.order for p in real], marker="D",
                        facecolors="tab:purple" if stable else "none", edgecolors="tab:purple",
                        s=22, label=label)
-    if diagram.suggested_order is not None:
+    if used_order is not None:   # the order an analysis actually used (e.g. Table 1's)
+        ax.axhline(used_order, color="0.3", lw=0.8, ls="--", label=f"order used {used_order}")
+    elif diagram.suggested_order is not None:
         ax.axhline(diagram.suggested_order, color="0.3", lw=0.8, ls="--",
                    label=f"default order {diagram.suggested_order}")
     f_nyq = 0.5 / diagram.dt

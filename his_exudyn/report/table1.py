@@ -86,6 +86,7 @@ class Table1Result:
     heights: tuple
     method: str
     tmm: object | None = None
+    order: int | None = None
 
     # ------------------------------------------------------------ rows
     def rows(self):
@@ -241,4 +242,4 @@ def reproduce(params=None, heights=(0.05, 0.002), method="svm", order=TABLE1_ORD
             modes, res = identify_case(resp, eigen, wanted, method, order, reference=reference)
             raw[(case, h)] = res
             identified[h].update(modes)
-    return Table1Result(eigen, identified, raw, responses, tuple(heights), method, tmm)
+    return Table1Result(eigen, identified, raw, responses, tuple(heights), method, tmm, order)
