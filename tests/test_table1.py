@@ -56,3 +56,12 @@ def test_table1_command_writes_tables_figures_and_json(tmp_path, capsys):
     errs = [r["err_vs_eigen"] for r in sorted(roll, key=lambda r: r["height_m"])]
     assert errs[0] < 1e-3 and errs[0] <= errs[-1]
     assert np.all(np.isfinite(errs))
+
+
+def test_identify_case_names_the_modes_after_the_model(capsys):
+    assert main(["identify", "--case", "roll", "--height", "0.002", "--order", "16", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    named = {m["name"]: m for m in out["modes"] if m.get("name")}
+    assert {"roll", "hop2"} <= set(named)
+    assert named["roll"]["eigenvalue"] == pytest.approx([-6.759, 14.849], abs=0.01)
+    assert named["hop2"]["zeta"] == pytest.approx(0.936, abs=0.01)

@@ -113,6 +113,9 @@ def run(args) -> int:
     result = identify(rec, args.method, args.order, args.t_start, args.t_end,
                       refine=args.refine, **opts)
     notes = list(result.notes)
+    if args.case is not None:
+        result, note = _name_from_model(result, args)
+        notes.append(note)
     if result.spurious:
         notes.append("spurious poles set apart: " + "; ".join(
             f"{_pole(p.eigenvalue)} ({p.reason})" for p in result.spurious))
@@ -131,6 +134,19 @@ def run(args) -> int:
         for n in notes:
             print(f"note: {n}")
     return 0
+
+
+def _name_from_model(result, args):
+    """Name the identified modes after the simulated model's own eigen-analysis (MAC >= 0.9
+    on the identified channels and the nearest pole); unmatched modes stay unnamed."""
+    from .. import params as params_mod
+    from ..analysis.modes import compute_modes
+    from ..identification.mac import name_modes
+    eigen = compute_modes(params_mod.load(args.params, args.overrides))
+    named = name_modes(result, eigen.modes, list(result.channels), min_mac=0.9)
+    names = [m.name for m in named.modes if m.name]
+    return named, ("modes named after the model's eigen-analysis (MAC >= 0.9): "
+                   + (", ".join(names) if names else "none matched"))
 
 
 def _pole(lam: complex) -> str:
