@@ -164,8 +164,8 @@ class ResultSet:
         for name in [MANIFEST] + old + self.expected:
             try:
                 (self.folder / name).unlink()
-            except FileNotFoundError:
-                pass
+            except (FileNotFoundError, NotADirectoryError):
+                pass   # nothing old there (the folder itself is checked by the first write)
             except IsADirectoryError:
                 raise OutputError(f"cannot write {self.folder / name}: is a directory") from None
             except OSError as exc:

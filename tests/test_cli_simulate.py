@@ -58,3 +58,19 @@ def test_unknown_flag_is_an_argparse_error(capsys):
         main(["simulate", "--cas", "roll", "--out", "x"])
     assert e.value.code == 2
     assert capsys.readouterr().err.startswith("error: ")
+
+
+def test_outputs_are_one_transaction_with_a_manifest(tmp_path, capsys):
+    import json
+    out = tmp_path / "r"
+    assert main(["simulate", "--case", "roll", "--height", "0.01", "--t-end", "0.1", "--out", str(out),
+                 "--quiet"]) == 0
+    assert (out / "response.png").exists()
+    # a second run without a plot replaces the whole set: no stale figure is left to look current
+    assert main(["simulate", "--case", "roll", "--height", "0.01", "--t-end", "0.1", "--out", str(out),
+                 "--quiet", "--no-plot"]) == 0
+    text = capsys.readouterr().out
+    assert not (out / "response.png").exists() and "response.png" not in text.splitlines()[-1]
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["complete"] is True and list(manifest["files"]) == ["response.csv"]
+    assert manifest["files"]["response.csv"]["bytes"] == (out / "response.csv").stat().st_size

@@ -54,17 +54,22 @@ def run(args) -> int:
     road, case = _road(args, params)
     resp = simulate(params, road, args.t_end, progress=False if args.quiet else None,
                     label=f"{case} {args.height:g} m" if case != "profile" else "profile")
+    from ..fileio import ResultSet
     out = Path(args.out)
-    resp.to_csv(out / "response.csv")
-    if not args.no_plot:
-        from ..report.plots import plot_response
-        plot_response(resp, out / "response.png",
-                      f"{case} input, h = {args.height:g} m" if case != "profile" else args.profile)
-    print(summary(resp, out))
+    # one transaction: the old run's files go, this run's appear, the manifest comes last
+    info = {"command": "simulate", "case": case, "height_m": args.height,
+            "t_end_s": float(resp.t[-1]), "params": params.source, "overrides": list(args.overrides)}
+    with ResultSet(out, expected=["response.csv", "response.png"], info=info) as rs:
+        resp.to_csv(rs.path("response.csv"))
+        if not args.no_plot:
+            from ..report.plots import plot_response
+            plot_response(resp, rs.path("response.png"),
+                          f"{case} input, h = {args.height:g} m" if case != "profile" else args.profile)
+    print(summary(resp, out, plotted=not args.no_plot))
     return 0
 
 
-def summary(resp, out: Path) -> str:
+def summary(resp, out: Path, plotted: bool = True) -> str:
     lines = [f"simulated {resp.t[-1]:g} s in {resp.info['compute_time_s']:.2f} s of compute "
              f"({resp.info['steps']} steps, {resp.info['newton_iterations']} Newton iterations)"]
     lines.append(f"{'channel':8s} {'peak':>12s} {'final':>12s}  unit")
@@ -77,6 +82,5 @@ def summary(resp, out: Path) -> str:
             lines.append(f"{name[2:]:24s} pressure {x.min():.3f} .. {x.max():.3f} MPa")
     for w in resp.info.get("warnings", []):
         lines.append(f"warning: {w}")
-    lines.append(f"wrote {out / 'response.csv'}" + ("" if not (out / "response.png").exists()
-                                                     else f" and {out / 'response.png'}"))
+    lines.append(f"wrote {out / 'response.csv'}" + (f" and {out / 'response.png'}" if plotted else ""))
     return "\n".join(lines)
