@@ -6,7 +6,7 @@ import pytest
 from his_exudyn import params as P
 from his_exudyn.errors import ParameterError, SimulationError
 from his_exudyn.road import SmoothStep
-from his_exudyn.simulate import simulate, simulate_case, step_schedule
+from his_exudyn.simulate import simulate_case, step_schedule
 from his_exudyn.vehicles import HalfCarRollPlane
 
 from conftest import cached_case, scipy_reference

@@ -53,7 +53,7 @@ class CoupledStateSpace:
 
     def jacobian(self, t: float, X: np.ndarray, r=None, rd=None, with_input: bool = False):
         """df/dX (and, with ``with_input``, df/dr and df/drd) at time t and state X."""
-        n, nf = self.n, self.nf
+        n = self.n
         q, qd, xf = self.split(X)
         if r is None:
             r, rd = self.road_at(t)
