@@ -220,8 +220,9 @@ class RunMonitor:
             count[0] += 1
             if count[0] % every:
                 return True
-            x = handle.fluid_state(mbs.GetNodeOutput(handle.ode1_node, coords))
             q, qd = handle.dof_state()
+            z, _ = handle.template.strut_kinematics(q, qd)
+            x = handle.fluid_state(mbs.GetNodeOutput(handle.ode1_node, coords), z)
             return self.check(t, x, q, qd)
 
         return prestep

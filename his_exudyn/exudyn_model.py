@@ -1,16 +1,19 @@
 """The only place where Exudyn and the fluid meet.
 
 Mechanical parts are ordinary Exudyn items (nodes, bodies, connectors, loads); the fluid
-network is one ``NodeGenericODE1`` whose coordinates are the network states, scaled
-(pressure deviation from the mean in MPa, flows in l/s) so that solver tolerances mean the
-same for metres and pascals.  Two kinds of user function couple them:
+network is one ``NodeGenericODE1`` whose coordinates are the network's oil contents per node
+and pipe flows, scaled (1 = the oil that raises a node's pressure by 1 MPa; flows in l/s) so
+that solver tolerances mean the same for metres and pascals
+(:mod:`his_exudyn.hydraulics.fast`: contents keep each closed circuit's oil to round-off).
+Two kinds of user function couple them:
 
-* ``ObjectGenericODE1.rhsUserFunction``: the network's right-hand side, folded into one
-  matrix product plus the accumulator compliances (:mod:`his_exudyn.hydraulics.fast`), with
-  the strut compressions and rates from one read of the mechanical coordinates;
+* ``ObjectGenericODE1.rhsUserFunction``: the network's content rates, folded into one
+  matrix product plus the accumulator gas law, with the strut compressions from one read of
+  the mechanical coordinates;
 * a zero-stiffness ``ObjectConnectorCartesianSpringDamper`` per strut whose
   ``springForceUserFunction`` returns the strut's pressure force ``G^T (p - p_ambient)``,
-  two multiply-adds on the ODE1 coordinates.
+  a few multiply-adds on the ODE1 coordinates and the strut's own compression (the chamber
+  pressures follow from their oil content and the piston position).
 
 These run at every Newton residual (about 10^4 times per simulated second), so they avoid
 per-call numpy work on tiny arrays: about 11 us per residual for all five user functions of
@@ -32,7 +35,7 @@ from exudyn.itemInterface import (LoadCoordinate, LoadForceVector, MarkerBodyPos
                                   ObjectConnectorCoordinateSpringDamper, ObjectGenericODE1,
                                   ObjectMass1D, ObjectRigidBody2D, SensorNode)
 
-from .hydraulics.fast import ScaledNetworkRHS
+from .hydraulics.fast import ScaledContentRHS
 from .road import RoadInput
 
 #: rotation that points a Mass1D's axis along global y (wheels move vertically)
@@ -49,11 +52,11 @@ class ExudynVehicle:
     dof_coords: list          # (node number, coordinate index) per template DOF
     dof_sign: np.ndarray      # sign mapping Exudyn coordinate -> template DOF
     ode1_node: int
-    x0: np.ndarray            # fluid equilibrium state (SI)
-    scale: np.ndarray         # fluid state = x0 + scale * exudyn coordinates
+    x0: np.ndarray            # fluid equilibrium state (SI pressures and flows)
+    scale: np.ndarray         # SI pressure/flow per scaled unit (1 MPa, 1 l/s)
     sensors: dict = field(default_factory=dict)
     ode2_index: np.ndarray | None = None
-    fluid_rhs: ScaledNetworkRHS | None = None   # the ODE1 right-hand side (scaled states)
+    fluid_rhs: ScaledContentRHS | None = None   # the ODE1 right-hand side (scaled contents)
     kinematics: object = None  # f(u, v) -> (z, zdot) from Exudyn ODE2 coordinates and velocities
     strut_rows: object = None  # optional vectorised strut kinematics f(Q, QD) -> (Z, ZD) on records
 
@@ -62,8 +65,14 @@ class ExudynVehicle:
         sd = self.mbs.systemData
         self.ode2_index = np.array([sd.GetNodeLTGODE2(n)[k] for n, k in self.dof_coords])
 
-    def fluid_state(self, xi) -> np.ndarray:
-        return self.x0 + self.scale * np.asarray(xi)
+    def fluid_state(self, xi, z) -> np.ndarray:
+        """SI fluid state ``[p, Q]`` from the ODE1 coordinates xi and strut compressions z
+        (rows of samples allowed)."""
+        return self.fluid_rhs.pressure_state(xi, z)
+
+    def fluid_coordinates(self, x, z) -> np.ndarray:
+        """ODE1 coordinates for SI fluid state x at strut compressions z."""
+        return self.fluid_rhs.coordinates(x, z)
 
     def dof_state(self, configuration=exu.ConfigurationType.Current):
         """Template DOFs q and their rates qd from the solver's current coordinates."""
@@ -79,13 +88,14 @@ def add_fluid_network(mbs, template, handle: ExudynVehicle, kinematics=None) -> 
 
     kinematics: optional ``f(u, v) -> (z, zdot)`` from Exudyn's ODE2 coordinates and velocities
     (a template's closed form, built where its Exudyn layout is known); default: the template's
-    ``strut_kinematics`` on the DOFs mapped through ``handle.ode2_index``.
+    ``strut_kinematics`` on the DOFs mapped through ``handle.ode2_index``.  The strut forces
+    are added by the caller (:func:`strut_force_function`), on connectors of its layout.
     """
     net = template.network
     nf = net.n_states
     handle.x0 = net.equilibrium_state()
     handle.scale = net.scale.copy()
-    handle.fluid_rhs = ScaledNetworkRHS(net, handle.x0, handle.scale)
+    handle.fluid_rhs = ScaledContentRHS(net, handle.scale)
     n_ode1 = mbs.AddNode(NodeGenericODE1(referenceCoordinates=[0.0] * nf,
                                          initialCoordinates=[0.0] * nf,
                                          numberOfODE1Coordinates=nf))
@@ -96,8 +106,8 @@ def add_fluid_network(mbs, template, handle: ExudynVehicle, kinematics=None) -> 
 
     def fluid_rhs(mbs_, t, itemNumber, xi):
         # one read of the mechanical state per call (not one per quantity)
-        z, zd = kin(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t())
-        return rhs(xi, z, zd)
+        z, _ = kin(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t())
+        return rhs(xi, z)
 
     mbs.AddObject(ObjectGenericODE1(nodeNumbers=[n_ode1], rhsUserFunction=fluid_rhs))
 
@@ -115,25 +125,22 @@ def _template_kinematics(handle: ExudynVehicle):
     return f
 
 
-def _strut_force_function(handle: ExudynVehicle, F0: float, terms: list[tuple[int, float]]):
-    """springForceUserFunction returning a strut's pressure force (on marker 0 = body).
+def strut_force_function(handle: ExudynVehicle, j: int):
+    """``force(zj) -> F`` [N]: strut j's pressure force on the body at the solver's current
+    ODE1 coordinates, for the strut's compression zj [m] (from the connector's own
+    displacement argument, so the user function reads nothing else).
 
-    The force is linear in the fluid states, F = F0 + sum(c_k xi_k) over the strut's chamber
-    pressures (:meth:`ScaledNetworkRHS.strut_force_terms`): two multiply-adds per call instead
-    of rescaling the whole ODE1 vector.
+    Folded networks: ``F = F0 + sum(c_k xi_k) + d zj``, a few multiply-adds
+    (:meth:`ScaledContentRHS.strut_force_function`).
     """
     sd = handle.mbs.systemData
+    f = handle.fluid_rhs.strut_force_function(j)
     offset: list[int] = []
 
-    def force(mbs_, t, itemNumber, displacement, velocity, stiffness, damping, offset_):
+    def force(zj):
         if not offset:  # global ODE1 index of the fluid node, known once the system is assembled
             offset.append(int(sd.GetNodeLTGODE1(handle.ode1_node)[0]))
-        xi = sd.GetODE1Coordinates()   # current (Newton / stage) state
-        o = offset[0]
-        f = F0
-        for i, c in terms:
-            f += c * xi[o + i]
-        return [0.0, float(f), 0.0]
+        return f(sd.GetODE1Coordinates(), offset[0], zj)   # current (Newton / stage) state
 
     return force
 
@@ -151,7 +158,11 @@ def _tyre_force_function(road: RoadInput, kt: float, ct: float, preload: float):
 def build_halfcar(template, mbs, road: dict[str, RoadInput]) -> ExudynVehicle:
     """Build the roll-plane half-car (template :class:`HalfCarRollPlane`) in ``mbs``."""
     g = template.g
-    h_body, h_wheel = 0.6, 0.3   # reference heights [m]; only differences matter
+    # reference heights [m]: body and wheels on one level, so that the strut compression
+    # taken from marker positions (see _cartesian_strut) carries no round-off of a height
+    # offset: 1e-16 m of it is 1e-9 N through the hydraulic stiffness (~3e7 N/m), which
+    # kept Newton's residual above its absolute tolerance once a run had settled
+    h_body, h_wheel = 0.0, 0.0
     # sprung mass: rigid body in the x-y plane, coordinates (x, y, phi)
     n_body = mbs.AddNode(NodeRigidBody2D(referenceCoordinates=[0.0, h_body, 0.0]))
     o_body = mbs.AddObject(ObjectRigidBody2D(nodeNumber=n_body, mass=template.M,
@@ -190,11 +201,23 @@ def build_halfcar(template, mbs, road: dict[str, RoadInput]) -> ExudynVehicle:
     kin = _halfcar_kinematics(handle, template.bc)
     handle.strut_rows = kin.rows
     add_fluid_network(mbs, template, handle, kin)
-    for (m_bc, m_wp, _), (F0, terms) in zip(struts, handle.fluid_rhs.strut_force_terms()):
+    for m_bc, m_wp, j in struts:
         mbs.AddObject(ObjectConnectorCartesianSpringDamper(
             markerNumbers=[m_bc, m_wp], stiffness=[0.0, 0.0, 0.0], damping=[0.0, 0.0, 0.0],
-            springForceUserFunction=_strut_force_function(handle, F0, terms)))
+            springForceUserFunction=_cartesian_strut(strut_force_function(handle, j),
+                                                     h_wheel - h_body)))
     return handle
+
+
+def _cartesian_strut(force, delta_ref: float):
+    """springForceUserFunction of a vertical strut between a body mount (marker 0) and a
+    wheel (marker 1): the displacement is marker 1 minus marker 0, so its y component is the
+    strut compression plus the reference height difference ``delta_ref`` [m]."""
+
+    def f(mbs_, t, itemNumber, displacement, velocity, stiffness, damping, offset):
+        return [0.0, float(force(displacement[1] - delta_ref)), 0.0]
+
+    return f
 
 
 def _halfcar_kinematics(handle: ExudynVehicle, bc: float):
@@ -256,11 +279,11 @@ def build_quartercar(template, mbs, road: dict[str, RoadInput]) -> ExudynVehicle
     handle = ExudynVehicle(mbs, template, road, [(n_w, 0), (n_b, 0)], np.ones(2), -1,
                            np.zeros(0), np.zeros(0))
     add_fluid_network(mbs, template, handle)
-    (F0, terms), = handle.fluid_rhs.strut_force_terms()
-    strut = _strut_force_function(handle, F0, terms)
+    strut = strut_force_function(handle, 0)
+    # coordinate connector: u = wheel - body coordinate = the strut compression
     mbs.AddObject(ObjectConnectorCoordinateSpringDamper(
         markerNumbers=[m_b, m_w], stiffness=0.0, damping=0.0,
-        springForceUserFunction=lambda mbs_, t, i, u, v, k, d, o: strut(mbs_, t, i, u, v, k, d, o)[1]))
+        springForceUserFunction=lambda mbs_, t, i, u, v, k, d, o: strut(u)))
     return handle
 
 
@@ -277,7 +300,10 @@ class NewtonMatrix:
     with ``g' = gamma/(h beta)`` (CSolverImplicitSecondOrder.ComputeNewtonJacobian).  The
     mechanical derivatives come from ``applied_forces_jacobian`` and
     ``strut_kinematics_jacobian`` of the template, the fluid ones from
-    :meth:`ScaledNetworkRHS.jacobian`.  Exact where the numerical one has O(1e-7) errors (which
+    :meth:`ScaledContentRHS.jacobian` and :meth:`ScaledContentRHS.strut_force_jacobian`
+    (the strut forces depend on the compressions too: the hydraulic stiffness).  The column
+    sums of a circuit's ODE1 rows are exactly -2/h, so every Newton iterate keeps the
+    circuit's oil.  Exact where the numerical one has O(1e-7) errors (which
     breaks the mirror symmetry of the two circuits at the level of the Newton tolerance), at
     a third of its cost (~35 us against ~100 us for the half-car).  Exudyn coordinates that are no template DOF (the body's lateral
     coordinate) carry mass only.
@@ -297,13 +323,6 @@ class NewtonMatrix:
         self.fidx = self.n2 + np.asarray(sd.GetNodeLTGODE1(handle.ode1_node), int)
         self.M = np.asarray(mass_matrix, float)
         self.roads = [road[w] for w in self.template.wheels]
-        net = self.template.network
-        nn = net.n_nodes
-        rhs = handle.fluid_rhs
-        # strut forces F = F0 + Gs xi (exact: linear in the pressures)
-        self.Gs = np.zeros((len(net.struts), net.n_states))
-        self.Gs[:, :nn] = net.G.T * rhs.scale[None, :nn]
-        self.F0 = net.strut_forces(rhs.x0)
         self.ii = np.ix_(self.idx, self.idx)
         self.i_f = np.ix_(self.idx, self.fidx)
         self.f_i = np.ix_(self.fidx, self.idx)
@@ -330,14 +349,17 @@ class NewtonMatrix:
         r = np.array([w.value(t) for w in self.roads])
         rd = np.array([w.rate(t) for w in self.roads])
         tpl = self.template
-        Kq, Kqd, _, _, KF = tpl.applied_forces_jacobian(q, qd, r, rd, self.F0 + self.Gs @ xi)
-        Zq, Zdq, Zdqd = tpl.strut_kinematics_jacobian(q, qd)
-        z, zd = tpl.strut_kinematics(q, qd)
-        Jf, Jz, Jzd = self.handle.fluid_rhs.jacobian(xi, z, zd)
+        z, _ = tpl.strut_kinematics(q, qd)
+        fluid = self.handle.fluid_rhs
+        x = fluid.pressure_state(xi, z)
+        Kq, Kqd, _, _, KF = tpl.applied_forces_jacobian(q, qd, r, rd, fluid.net.strut_forces(x))
+        Zq, _, _ = tpl.strut_kinematics_jacobian(q, qd)
+        Jf, Jz = fluid.jacobian(xi, z, x)
+        Fxi, Fz = fluid.strut_force_jacobian(xi, z, x)
         SS = S[:, None] * S[None, :]
-        J[self.ii] -= s2 * SS * (Kq + gp * Kqd)
-        J[self.i_f] = -s2 * S[:, None] * (KF @ self.Gs)
-        J[self.f_i] = (Jz @ Zq + Jzd @ (Zdq + gp * Zdqd)) * S[None, :]
+        J[self.ii] -= s2 * SS * (Kq + KF @ Fz @ Zq + gp * Kqd)
+        J[self.i_f] = -s2 * S[:, None] * (KF @ Fxi)
+        J[self.f_i] = (Jz @ Zq) * S[None, :]
         J[self.ff] = Jf
         J[self.diag_f] -= 2.0 / h
         return J

@@ -21,8 +21,9 @@ location; cavitation (a pressure below ``fluid.vapour_pressure``) is a warning c
 the summary.  ``info["compute_time_s"]`` is the time from model assembly to the result
 arrays (imports excluded).
 
-Cost on the 2 s roll bump: 2495 steps, about 1.5 Newton iterations per step, each iteration
-one residual of five Python user functions (~11 us); Exudyn's default settings took 2.9.
+Cost on the 2 s roll bump: 2495 steps, about 1.5 Newton iterations per step (1.1 on the
+bounce bump), each iteration one residual of five Python user functions (~12 us); Exudyn's
+default settings took 2.9.
 """
 
 from __future__ import annotations
@@ -43,11 +44,23 @@ from .road import RoadInput, case_inputs
 
 #: Newton stops when the residual norm has dropped by this factor from the predictor's
 #: (Exudyn's default is 1e-8).  Each iteration costs one residual, i.e. five Python user
-#: functions, about 11 us.  Measured on the 2 s roll and bounce bumps: 1e-7 gives the
-#: displacement and pressure errors of 1e-8 with 10-20 % fewer iterations; 1e-6 often stops
-#: after one iteration with an error that the conserved fluid mode integrates (stored oil
-#: drifting by 3e-4 of the gas swing on the bounce bump, against 2e-5 here).
-NEWTON_RELATIVE_TOLERANCE = 1e-7
+#: functions, about 12 us.  The fluid states are oil contents, so an inexact Newton solve no
+#: longer leaks oil (every iterate keeps each circuit's oil, see hydraulics/fast.py).
+#: Measured on the 2 s roll and bounce bumps against a tight Radau solution, 1e-7 ... 1e-5
+#: give the same displacement (2.0e-5 / 4.4e-5 of the peak) and pressure (5.6e-3 / 8.1e-4 of
+#: the swing) errors, 1e-4 adds to the roll error (2.5e-5).  The identification of the
+#: heavily damped hop 2 from a 2 mm roll bump is more sensitive: ERA gives 0.40 % with 1e-7
+#: and 1e-6, 0.42 % with 3e-6 and 0.68 % with 1e-5.  1e-6 costs 3759 instead of 4152 (roll)
+#: and 2724 instead of 3607 (bounce) iterations for 2495 steps.
+NEWTON_RELATIVE_TOLERANCE = 1e-6
+#: The fluid's content rates depend on the strut compressions through the hydraulic stiffness
+#: (``d rates / dz`` up to ~4e8 scaled units per metre), so one unit in the last place of a
+#: position (2e-19 m at 1 mm) moves them by ~1e-10: Newton cannot reduce its residual below
+#: that, and once a run has settled the relative goal asks for less (it then alternated
+#: between neighbouring floats until the step was cut).  The absolute goal is this many
+#: such units: ``factor * eps * max|d rates/dz| * max(road amplitude, 1 cm)`` (~2e-9 to 1e-8,
+#: i.e. content rates of a few mPa/s, far below anything the results resolve).
+NEWTON_ABSOLUTE_FLOOR_FACTOR = 20.0
 #: Modified Newton keeps its Jacobian while it converges, so one from the start of the run is
 #: still in use a second later with the accumulators far from their mean pressure: 2.5-3.5
 #: iterations per step.  It is refreshed after a step that needed more than one iteration, at
@@ -99,6 +112,16 @@ def step_schedule(road: dict[str, RoadInput], t_end: float, step: float, fine_st
     if t < t_end - 1e-12:
         segments.append(Segment(t, t_end, step))
     return [s for s in segments if s.t1 - s.t0 > 1e-12]
+
+
+def newton_absolute_tolerance(handle, road: dict[str, RoadInput]) -> float:
+    """Newton's absolute residual goal for ``handle``'s model under ``road``
+    (see NEWTON_ABSOLUTE_FLOOR_FACTOR); never below Exudyn's default 1e-10."""
+    fluid = handle.fluid_rhs
+    _, Jz = fluid.jacobian(np.zeros(fluid.n_states), np.zeros(fluid.n_struts))
+    reach = max([1e-2] + [abs(float(r.amplitude)) for r in road.values()])
+    floor = NEWTON_ABSOLUTE_FLOOR_FACTOR * np.finfo(float).eps * float(np.abs(Jz).max()) * reach
+    return max(1e-10, floor)
 
 
 def _check_road(road: dict, params: Params):
@@ -157,6 +180,7 @@ def simulate(params: Params, road: dict[str, RoadInput], t_end: float | None = N
     ti.newton.numericalDifferentiation.doSystemWideDifferentiation = True
     ti.newton.useModifiedNewton = True
     ti.newton.relativeTolerance = NEWTON_RELATIVE_TOLERANCE
+    ti.newton.absoluteTolerance = newton_absolute_tolerance(handle, road)
     ti.generalizedAlpha.computeInitialAccelerations = True
 
     segments = step_schedule(road, t_end, sim["step_size"], sim["fine_step"], sim["fine_window"])
@@ -199,8 +223,9 @@ def simulate(params: Params, road: dict[str, RoadInput], t_end: float | None = N
             next_out[0] = (math.floor((t + tol) / dt_out) + 1) * dt_out
             if len(rec) % MONITOR_EVERY == 0:
                 u, v, xi = (np.asarray(state[j]) for j in range(3))
-                if not monitor.check(t, handle.x0 + handle.scale * xi[fidx], sign * u[oidx],
-                                     sign * v[oidx]):
+                q, qd = sign * u[oidx], sign * v[oidx]
+                z, _ = vehicle.strut_kinematics(q, qd)
+                if not monitor.check(t, handle.fluid_state(xi[fidx], z), q, qd):
                     iteration.endTime = t     # ends SolveSteps after this step
         since_refresh[0] += 1
         if since_refresh[0] >= JACOBIAN_REFRESH_STEPS and iteration.newtonSteps > 1:
@@ -273,7 +298,6 @@ def _collect(mbs, handle, vehicle, road, t, rec) -> Response:
     net = vehicle.network
     U, V, XI = (np.array([r[k] for r in rec]) for k in range(3))
     fidx = np.asarray(mbs.systemData.GetNodeLTGODE1(handle.ode1_node), int)
-    X = handle.x0 + handle.scale * XI[:, fidx]
     q = handle.dof_sign * U[:, handle.ode2_index]
     qd = handle.dof_sign * V[:, handle.ode2_index]
     ch, units = {}, {}
@@ -290,6 +314,7 @@ def _collect(mbs, handle, vehicle, road, t, rec) -> Response:
         Z = np.array([vehicle.strut_kinematics(q[k], qd[k])[0] for k in range(len(t))])
     for j, s in enumerate(vehicle.struts):
         ch[f"z_{s}"], units[f"z_{s}"] = Z[:, j], "m"
+    X = handle.fluid_state(XI[:, fidx], Z)   # pressures from the integrated oil contents
     for j, label in enumerate(net.labels):
         ch[label], units[label] = X[:, j], net.units[j]
     if len(net.acc_idx):

@@ -29,7 +29,7 @@ import exudyn as exu
 from exudyn.itemInterface import (LoadCoordinate, MarkerNodeCoordinate, Node1D, NodePointGround,
                                   ObjectConnectorCoordinateSpringDamper, ObjectMass1D)
 
-from his_exudyn.exudyn_model import ExudynVehicle, add_fluid_network
+from his_exudyn.exudyn_model import ExudynVehicle, add_fluid_network, strut_force_function
 from his_exudyn.hydraulics import Accumulator, Chamber, Circuit, DamperValve, Fluid, FluidNetwork
 from his_exudyn.vehicles.base import VehicleTemplate
 
@@ -91,13 +91,12 @@ class SingleCylinderMass(VehicleTemplate):
         handle = ExudynVehicle(mbs, self, road, [(n_mass, 0)], np.ones(1), -1, np.zeros(0),
                                np.zeros(0))
         add_fluid_network(mbs, self, handle)
-        G = self.network.G[:, 0]
+        force = strut_force_function(handle, 0)
         F0 = self.F0
 
         def strut(mbs_, t, load):
-            xi = np.asarray(mbs_.GetNodeOutput(handle.ode1_node, exu.OutputVariableType.Coordinates))
-            p = handle.x0[:len(G)] + handle.scale[:len(G)] * xi[:len(G)]
-            return -(float(G @ p) - F0)   # the pressure pushes the piston (mass) down
+            z = float(np.ravel(mbs_.GetNodeOutput(n_mass, exu.OutputVariableType.Coordinates))[0])
+            return -(force(z) - F0)   # the pressure pushes the piston (mass) down
 
         mbs.AddLoad(LoadCoordinate(markerNumber=m_mass, load=0.0, loadUserFunction=strut))
         return handle

@@ -3,7 +3,7 @@
 The stored energies are checked first as functions: along the model's own vector field their
 time derivative equals road power minus dissipation (an identity of the equations, to the
 finite-difference error).  Then the balance over the 10 s repeated-bump run closes to the
-time integrator's accuracy: measured 2.3e-6 of the energy throughput (integral of |road
+time integrator's accuracy: measured 2.6e-6 of the energy throughput (integral of |road
 power|, 918 J) with Hermite/Gauss quadrature of the powers, 1.0e-3 with the trapezoidal rule
 on the 1 ms samples.
 """
@@ -88,7 +88,7 @@ def test_the_balance_closes_over_ten_seconds_of_bumps():
     _, vehicle, road, resp = long_run()
     eb = energy_balance(resp, vehicle, road)
     assert eb.throughput > 500.0 and eb.input_work[-1] > 100.0
-    assert eb.closure() < 1e-5, eb.summary()          # measured 2.3e-6
+    assert eb.closure() < 1e-5, eb.summary()          # measured 2.6e-6
     trap = energy_balance(resp, vehicle, road, method="trapezoid")
     assert trap.closure() > 100 * eb.closure()         # measured 1.0e-3: the quadrature matters
     # what is dissipated only grows; nothing stored is negative that cannot be

@@ -1,16 +1,13 @@
 """Physical invariants over a long run (10 s of repeated steps and bumps) and determinism.
 
 Oil conservation: ``FluidNetwork.stored_oil`` is exactly conserved by the continuous
-equations; the Exudyn run conserves it to the time integrator's accuracy.  Measured on
-:func:`long_run` (relative to the circuit volume, oil plus gas at the mean pressure, 220 ml):
-6.4e-7 with the polytropic gas law, 2.9e-9 with the linear law (generalized-alpha,
-h = 1 ms, Newton relative tolerance 1e-7).  The sources, each measured (docs/reliability.md):
-the pressure-state formulation with the polytropic law (the invariant is nonlinear in the
-states, the trapezoidal rule conserves it only to O(h^2)), the Newton tolerance, the
-generalized-alpha/trapezoidal mismatch between ODE2 and ODE1 (spectral radius 0.9), and the
-sin(theta) strut kinematics.  With the linear law, spectral radius 1 and no roll the
-invariant is linear in the states and the run keeps it to ~1e-12
-(:func:`test_oil_is_kept_to_round_off_when_the_invariant_is_linear`).
+equations, and the Exudyn model integrates each node's oil content (not its pressure), whose
+rates are branch flows that cancel in pairs: every Newton iterate of the trapezoidal ODE1
+rule keeps each circuit's oil, whatever the gas law, the strut kinematics, the mechanical
+integrator or the Newton tolerance.  Measured on :func:`long_run` relative to the circuit
+volume (oil plus gas at the mean pressure, 220 ml): 2.3e-15 (polytropic gas), 1.7e-15
+(linear law), 1.6e-15 with a Newton tolerance of 1e-2, 6e-16 on the general (unfolded)
+path; the pressure-state formulation of session 1 drifted by 6.4e-7 on the same run.
 """
 
 from __future__ import annotations
@@ -81,38 +78,58 @@ def test_the_long_run_is_excited_and_stays_valid():
     assert np.abs(resp["theta"]).max() > 0.01                  # and the body rolls
 
 
+#: round-off relative to the circuit volume: ~100 units in the last place of a sum of stored
+#: volumes (each node's content is recovered from its pressure, so the measure itself carries
+#: eps * (oil + gas volume) per node)
+ROUND_OFF = 1e-13
+
+
 def test_closed_circuit_oil_is_conserved_over_a_long_run():
     _, vehicle, _, resp = long_run()
     drift = oil_drift(vehicle, resp)
-    assert np.all(drift < 2e-6), drift          # measured 6.4e-7, 3.1e-7 (circuits A, B)
+    assert np.all(drift < ROUND_OFF), drift          # measured 1.7e-15, 2.3e-15 (circuits A, B)
 
 
 def test_oil_conservation_with_the_linear_gas_law():
     _, vehicle, _, resp = long_run((("accumulator.law", "linear"),))
     drift = oil_drift(vehicle, resp)
-    assert np.all(drift < 2e-8), drift          # measured 2.9e-9, 2.8e-9
+    assert np.all(drift < ROUND_OFF), drift          # measured 1.7e-15, 1.4e-15
 
 
-def test_oil_is_kept_to_round_off_when_the_invariant_is_linear(monkeypatch):
-    """Linear gas law (invariant linear in the pressures), no roll (no sin(theta) in the strut
-    kinematics) and spectral radius 1 (generalized-alpha = trapezoidal rule, the ODE1 rule):
-    what is left is the Newton tolerance.  A test-only settings override (the simulation
-    module builds its settings with ``exudyn.SimulationSettings()``)."""
+def test_oil_is_kept_whatever_the_integrator_settings(monkeypatch):
+    """The conservation is structural: a loose Newton tolerance (1e-2 instead of 1e-6) and a
+    strongly dissipative generalized-alpha (spectral radius 0.5) change the response, not the
+    oil.  A test-only settings override (the simulation module builds its settings with
+    ``exudyn.SimulationSettings()``)."""
     import exudyn as exu
+    import his_exudyn.simulate as S
+    _, _, _, default = long_run()          # before the overrides
     original = exu.SimulationSettings
 
     def settings():
         s = original()
-        s.timeIntegration.generalizedAlpha.spectralRadius = 1.0
+        s.timeIntegration.generalizedAlpha.spectralRadius = 0.5
         return s
 
     monkeypatch.setattr(exu, "SimulationSettings", settings)
-    _, vehicle, _, resp = _run((("accumulator.law", "linear"),), bounce_only=True)
-    assert np.abs(resp["theta"]).max() < 1e-9
+    monkeypatch.setattr(S, "NEWTON_RELATIVE_TOLERANCE", 1e-2)
+    _, vehicle, _, resp = _run()
+    # a different integration: fewer Newton iterations, another response (by ~4e-7 rad)
+    assert resp.info["newton_iterations"] < default.info["newton_iterations"]
+    assert np.abs(resp["theta"] - default["theta"]).max() > 1e-8
     drift = oil_drift(vehicle, resp)
-    # measured 1.0e-12 (Newton relative tolerance 1e-7), 4.5e-13 with 1e-10; the default
-    # spectral radius 0.9 gives 1.4e-9 on the same run
-    assert np.all(drift < 2e-11), drift
+    assert np.all(drift < ROUND_OFF), drift
+
+
+def test_oil_is_kept_on_the_general_path():
+    """Volume coupling and a pressure-dependent bulk modulus: the network is not folded into
+    one matrix (closed-form chamber pressures, Newton for the accumulators); 3 s of the
+    repeated bumps (two steps and a bump)."""
+    params = P.load(overrides={"cylinder.volume_coupling": True, "fluid.bulk_modulus_slope": 8.0})
+    vehicle = HalfCarRollPlane(params)
+    resp = simulate(params, repeated_bumps(), 3.0, vehicle=vehicle, progress=False)
+    drift = oil_drift(vehicle, resp)
+    assert np.all(drift < ROUND_OFF), drift          # measured 4.9e-16, 3.7e-16 (10 s)
 
 
 def _digest(resp) -> str:

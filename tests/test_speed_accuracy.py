@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from his_exudyn import params as P
-from his_exudyn.hydraulics.fast import ScaledNetworkRHS
+from his_exudyn.hydraulics.fast import ScaledContentRHS
 from his_exudyn.vehicles import HalfCarRollPlane
 
 from conftest import cached_case, scipy_reference
@@ -20,7 +20,7 @@ from conftest import cached_case, scipy_reference
 DISPLACEMENT_TOL = 1e-3   # roll and wheel travel (the issue's 0.1 %)
 PRESSURE_TOL = 1e-2       # node pressures, relative to the largest excursion from the mean
 ACCUMULATOR_TOL = 1e-3    # accumulator pressures (they set the gas spring), same measure
-OIL_DRIFT_TOL = 1e-4      # stored oil per circuit, relative to the gas-volume swing
+OIL_DRIFT_TOL = 1e-11     # stored oil per circuit, relative to the gas-volume swing (round-off)
 
 
 @pytest.mark.parametrize("case", ["roll", "bounce"])
@@ -45,7 +45,8 @@ def test_default_configuration_is_within_the_stated_accuracy_of_a_tight_referenc
 
 @pytest.mark.parametrize("case", ["roll", "bounce"])
 def test_newton_tolerance_keeps_the_stored_oil(case):
-    """An inexact Newton solve leaks oil through the conserved fluid mode: bounded here."""
+    """An inexact Newton solve cannot leak oil: with oil contents as the fluid states every
+    iterate keeps each circuit's oil (round-off, ~1e-13 of the gas swing)."""
     resp = cached_case(case, 0.05, 2.0)
     net = HalfCarRollPlane(P.default()).network
     X, Z = resp.info["states"], resp.info["z"]
@@ -64,6 +65,21 @@ def test_the_run_reports_its_cost():
     assert 1 < info["jacobian_evaluations"] < info["steps"] / 20
 
 
+def test_a_settled_run_does_not_stall_newton():
+    """Once the car has settled, Newton's residual is at the floor set by the position
+    round-off times the hydraulic stiffness; below it the solver used to alternate between
+    neighbouring floats, refresh its Jacobian at every step and cut the step (21165
+    iterations, 5298 Jacobians and an off-grid output for these 8 s with Exudyn's absolute
+    tolerance 1e-10).  The absolute goal of simulate.newton_absolute_tolerance sits above
+    the floor: measured 8724 iterations and 50 Jacobians for 8495 steps."""
+    from his_exudyn.simulate import simulate_case
+    resp = simulate_case("bounce", 0.05, 8.0, progress=False)
+    info = resp.info
+    assert info["newton_iterations"] < 1.2 * info["steps"]
+    assert info["jacobian_evaluations"] < info["steps"] / 50
+    assert np.ptp(np.diff(resp.t)) < 1e-9                    # every sample on the 1 ms grid
+
+
 @pytest.mark.parametrize("overrides", [
     {}, {"pipes.elements_per_pipe": 3}, {"accumulator.law": "linear"},
     {"accumulator.charge": "adiabatic"}, {"fluid.ambient_pressure": 1e5},
@@ -72,20 +88,50 @@ def test_the_run_reports_its_cost():
     {"cylinder.volume_coupling": True},
 ])
 def test_folded_right_hand_side_equals_the_network_equations(overrides):
+    """The Exudyn-side content equations (folded or general) are the network's equations:
+    mapped back to pressures they give FluidNetwork.rhs, and their strut forces and
+    Jacobians agree with the network's and with central differences."""
     net = HalfCarRollPlane(P.load(overrides=overrides)).network
-    f = ScaledNetworkRHS(net)
+    f = ScaledContentRHS(net)
     folded = not any(k in overrides for k in ("valves.cylinder_quadratic", "fluid.bulk_modulus_slope",
                                                  "cylinder.volume_coupling"))
     assert f.folded is folded
     rng = np.random.default_rng(7)
+    nf = net.n_states
     for _ in range(10):
-        xi = rng.normal(size=net.n_states)
-        xi[:net.n_nodes] *= 0.5                       # +-0.5 MPa around the mean pressure
+        x = f.x0 + f.scale * rng.normal(size=nf)
+        x[:net.n_nodes] = f.x0[:net.n_nodes] + 0.5e6 * rng.normal(size=net.n_nodes)  # +-0.5 MPa
         z, zd = rng.normal(size=2) * 0.03, rng.normal(size=2)
-        ref = net.rhs(f.x0 + f.scale * xi, z, zd) / f.scale
-        assert np.allclose(f(list(xi), z, zd), ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
-        F = [F0 + sum(c * xi[i] for i, c in terms) for F0, terms in f.strut_force_terms()]
-        assert np.allclose(F, f.strut_forces(xi), rtol=1e-13, atol=1e-9)
+        xi = f.coordinates(x, z)
+        # round-off of absolute contents: ~eps beta (0.3 uPa) per unit of content / node volume
+        assert np.allclose(f.pressure_state(xi, z), x, rtol=1e-14, atol=1e-5)
+        rates = f.cscale * f(list(xi), z)
+        ref = net.rhs(x, z, zd)
+        got = net.pressure_rates(x, z, zd, rates)
+        assert np.allclose(got, ref, rtol=1e-11, atol=1e-11 * np.abs(ref).max())
+        # each circuit's oil rate is a sum of flows that cancel: zero to round-off
+        nn = net.n_nodes
+        flows = np.r_[net.valve_flow(net.Ev @ x[:nn])[0], x[nn:]]
+        assert np.all(np.abs(net.circuit_sum @ rates[:nn]) < 1e-14 * nn * np.abs(flows).max())
+        F = [f.strut_force_function(j)(list(xi), 0, z[j]) for j in range(2)]
+        assert np.allclose(F, net.strut_forces(x), rtol=1e-12, atol=1e-7)
+        Jf, Jz = f.jacobian(xi, z)
+        Fxi, Fz = f.strut_force_jacobian(xi, z)
+        h = 1e-6
+        for k in rng.choice(nf, 4, replace=False):
+            e = np.zeros(nf)
+            e[k] = h
+            num = (f(list(xi + e), z) - f(list(xi - e), z)) / (2 * h)
+            assert np.allclose(Jf[:, k], num, rtol=1e-5, atol=1e-6 * np.abs(Jf).max())
+            numF = (f.strut_forces(xi + e, z) - f.strut_forces(xi - e, z)) / (2 * h)
+            assert np.allclose(Fxi[:, k], numF, rtol=1e-5, atol=1e-6 * np.abs(Fxi).max())
+        for j in range(2):
+            e = np.zeros(2)
+            e[j] = 1e-9    # 1 nm: ~30 Pa in the chambers (the quadratic valve law bends fast)
+            num = (f(list(xi), z + e) - f(list(xi), z - e)) / 2e-9
+            assert np.allclose(Jz[:, j], num, rtol=1e-5, atol=1e-6 * np.abs(Jz).max())
+            numF = (f.strut_forces(xi, z + e) - f.strut_forces(xi, z - e)) / 2e-9
+            assert np.allclose(Fz[:, j], numF, rtol=1e-5, atol=1e-6 * np.abs(Fz).max())
 
 
 def test_closed_form_strut_kinematics_match_the_template():

@@ -214,7 +214,8 @@ class ExudynStateDerivative:
         u, v, xi = self.u0.copy(), self.v0.copy(), self.xi0.copy()
         u[self.idx] += self.sign * q
         v[self.idx] += self.sign * qd
-        xi[self.fidx] = (xf - self.handle.x0) / self.handle.scale
+        z, zd = self.vehicle.strut_kinematics(q, qd)
+        xi[self.fidx] = self.handle.fluid_coordinates(xf, z)   # Exudyn integrates oil contents
         sd, s, mbs = self.mbs.systemData, self.solver, self.mbs
         sd.SetODE2Coordinates(u.tolist())
         sd.SetODE2Coordinates_t(v.tolist())
@@ -229,7 +230,10 @@ class ExudynStateDerivative:
         acc = np.linalg.solve(M, f2)
         if len(self.idle):
             self.idle_acceleration = max(self.idle_acceleration, float(np.abs(acc[self.idle]).max()))
-        return np.concatenate((qd, self.sign * acc[self.idx], self.handle.scale * f1[self.fidx]))
+        # content rates -> pressure rates (C dp/dt = dm/dt + piston source)
+        ydot = self.handle.fluid_rhs.cscale * f1[self.fidx]
+        xfdot = self.vehicle.network.pressure_rates(xf, z, zd, ydot)
+        return np.concatenate((qd, self.sign * acc[self.idx], xfdot))
 
 
 def exudyn_jacobian(vehicle: VehicleTemplate, step: float = EXUDYN_STEP):

@@ -1,159 +1,317 @@
-"""The network's right-hand side in solver (scaled) coordinates, cheap enough to be called from
-an Exudyn user function at every Newton residual.
+"""The network's equations in the form the Exudyn model integrates: conservative (oil
+content per node as state), scaled, and cheap enough to run at every Newton residual.
 
-:meth:`FluidNetwork.rhs <his_exudyn.hydraulics.network.FluidNetwork.rhs>` is written for
-clarity: a dozen small numpy operations on 16-element vectors, each paying about 1 us of call
-overhead, 20-40 us per call.  Inside the time integrator it is called some 3000 times per
-simulated second, so here the same equations are folded into precomputed matrices (~2 us):
+State (Exudyn's ODE1 coordinates) ``xi = y / cscale`` with ``y = [dm, Q]`` the content
+state of :class:`~his_exudyn.hydraulics.network.FluidNetwork` (oil per node relative to the
+static equilibrium, pipe-element flows) and ``cscale = [C_m * 1 MPa, 1 l/s]``: a node
+coordinate of 1 is the oil that raises the node's pressure by 1 MPa at its mean-pressure
+compliance ``C_m``, so solver tolerances mean the same as for pressures in MPa.  Everything
+is computed from deviations (never as a difference of large volumes or pressures): the
+solver's Newton iterations need the rates resolved far below a millipascal.
 
-    xi = (x - x0) / scale,      dxi/dt = c(p) * (W xi + n0 + Bz zdot)
+Why contents: ``dm/dt`` is a sum of branch flows, each leaving one node and entering another,
+so the oil of a closed circuit is a linear invariant of the ODE1 equations; Exudyn's
+trapezoidal ODE1 rule (any linear integrator, and every Newton iterate with a consistent
+Newton matrix) keeps it to round-off, whatever the gas law, the strut kinematics or the
+mechanical integrator.  The price: the pressures (hence the strut forces) depend on the strut
+compressions ``z`` directly, the hydraulic stiffness, instead of through integrated rates.
 
-where ``W = diag(1/(C_m scale)) L diag(scale)`` holds every linear term (valves, pipe inertance
-and friction, node compliances at the mean pressure ``C_m``), ``Bz`` the piston sources and
-``c(p) = C_m / C(p)`` corrects the nodes whose compliance changes with pressure (polytropic
-accumulators); that factor is 1 everywhere else.  The folding is exact for linear valves,
-constant bulk modulus and chambers without volume coupling (the paper's model and the
-defaults); any other network falls back to ``FluidNetwork.rhs`` (``folded`` is then False).
-:meth:`ScaledNetworkRHS.jacobian` gives the exact derivatives in the same coordinates (for the
-solver's Newton matrix).
+For the defaults (linear valves, constant bulk modulus, no volume coupling: the paper's model)
+everything but the accumulator gas law is linear and folded into one matrix::
+
+    p_s = xi_p + Hz z  (+ accumulator correction),   dxi/dt = W [p_s, Q_s] + n0
+
+with ``p_s`` the pressure deviations in MPa: one dot product per call (~2 us) plus a scalar
+Newton inversion ``m(p) -> p`` per polytropic accumulator, started from its previous solution.
+Other networks use :class:`FluidNetwork`'s general (slower) functions (``folded`` False).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from .network import FluidNetwork
 
 
-class ScaledNetworkRHS:
-    """``dxi/dt`` [1/s in scaled units] of ``net`` for scaled states ``xi``, strut compressions
-    ``z`` [m] and rates ``zdot`` [m/s].
+class _AccumulatorInverse:
+    """P = p - p_m [Pa] of accumulator k's node from its content change dm [m^3].
 
-    x0: state the scaling is about (default the equilibrium state, SI); scale: SI units per
-    scaled unit (default ``net.scale``: MPa for pressures, l/s for flows).
+    ``dm = V0 (g(p_m + P) - g(p_m)) - (V(p_m + P) - V_m)``: the node's oil (strain ``g`` of
+    :class:`~his_exudyn.hydraulics.fluid.Fluid`) and the gas law of
+    :meth:`FluidNetwork.gas_volume` (polytropic, continued linearly below the floor, or
+    linear), each change computed without cancellation (``V_m expm1(-log1p(P/p_m)/n)``).
+    Increasing and concave in P, so Newton converges from anywhere.  It starts from the
+    tangent at the previous solution, so a call usually costs one evaluation; a step below
+    ``tol`` leaves an error of order ``tol^2 / p``, at round-off.
     """
 
-    def __init__(self, net: FluidNetwork, x0: np.ndarray | None = None,
-                 scale: np.ndarray | None = None):
+    def __init__(self, net: FluidNetwork, k: int):
+        i = int(net.acc_idx[k])
+        fluid = net.fluid
+        self.pm = pm = net.mean_pressure
+        self.V0 = float(net.V0[i])                     # oil volume at the node
+        self.b_m = float(fluid.beta(pm))
+        self.k = float(fluid.bulk_modulus_slope)
+        self.b_floor = 0.01 * fluid.bulk_modulus
+        self.linear = bool(net.acc_linear[k])
+        self.n_inv = 1.0 / float(net.acc_n[k])
+        self.Vm = float(net.acc_Vm[k])
+        floor = net.gas_floor
+        self.P_floor = floor - pm
+        Vf = self.Vm * (pm / floor) ** self.n_inv
+        self.Cf = Vf * self.n_inv / floor
+        self.dVf = Vf - self.Vm
+        self.fluid = fluid
+        self.tol = 1e-9 * pm   # the step after this one is at round-off
+        self.function = self._build()
+
+    def __call__(self, dm: float) -> float:
+        return self.function(dm)
+
+    def _build(self):
+        """The inverse as a closure on local constants (it runs twice per residual)."""
+        pm, V0, b_m, k, b_floor = self.pm, self.V0, self.b_m, self.k, self.b_floor
+        linear, n_inv, Vm, P_floor = self.linear, self.n_inv, self.Vm, self.P_floor
+        dVf, Cf, tol, fluid = self.dVf, self.Cf, self.tol, self.fluid
+        log1p, expm1, exp = math.log1p, math.expm1, math.exp
+
+        def content(P):
+            """(content change, compliance) at P."""
+            if k == 0.0:
+                m, C = V0 * P / b_m, V0 / b_m
+            elif b_m + k * P > b_floor:
+                m, C = V0 * log1p(k * P / b_m) / k, V0 / (b_m + k * P)
+            else:   # beta at its floor: the fluid's own continuation
+                m, C = V0 * float(fluid.strain_change(pm, P)), V0 / b_floor
+            if linear:
+                return m + Vm * n_inv * P / pm, C + Vm * n_inv / pm
+            if P > P_floor:
+                e = -n_inv * log1p(P / pm)   # log(V / V_m)
+                return m - Vm * expm1(e), C + Vm * exp(e) * n_inv / (pm + P)
+            return m - dVf - Cf * (P_floor - P), C + Cf
+
+        state = [0.0, 0.0, content(0.0)[1]]    # last P, last dm, last compliance
+
+        def inverse(dm):
+            P, dm0, C = state
+            if dm == dm0:
+                return P
+            P += (dm - dm0) / C                  # tangent at the last solution
+            for _ in range(60):
+                m, C = content(P)
+                dP = (m - dm) / C
+                P -= dP
+                if not abs(dP) > tol:   # converged (or NaN: the run-time checks report it)
+                    break
+            state[0], state[1], state[2] = P, dm, C
+            return P
+
+        inverse.content = content
+        return inverse
+
+    def compliance(self, P: float) -> float:
+        """dm/dp [m^3/Pa] at p_m + P."""
+        return self.function.content(P)[1]
+
+
+class ScaledContentRHS:
+    """``dxi/dt`` [1/s in scaled units] of ``net`` in scaled content coordinates ``xi`` for
+    strut compressions ``z`` [m] (the rates ``zdot`` do not enter the content equations).
+
+    The coordinates are about the static equilibrium ``x0`` (every node at the mean
+    pressure, no flow, strut compressions 0); scale: SI pressure/flow per scaled unit
+    (default ``net.scale``: MPa, l/s).
+    """
+
+    def __init__(self, net: FluidNetwork, scale: np.ndarray | None = None):
         self.net = net
-        self.x0 = np.asarray(net.equilibrium_state() if x0 is None else x0, float).copy()
+        self.x0 = net.equilibrium_state()
         self.scale = np.asarray(net.scale if scale is None else scale, float).copy()
         self.n_states, self.n_struts = net.n_states, len(net.struts)
+        nn, nf, ns = net.n_nodes, net.n_states, self.n_struts
+        self.nn = nn
+        z0 = np.zeros(ns)
+        self.Cm = net.compliance(self.x0[:nn], z0)
+        #: SI content (m^3, m^3/s) per scaled unit
+        self.cscale = np.r_[self.Cm * self.scale[:nn], self.scale[nn:]]
         self.folded = bool(net.valves_linear and not net.any_coupled
                            and net.fluid.bulk_modulus_slope == 0.0)
-        nn, nf = net.n_nodes, net.n_states
         if self.folded:
-            # linear part of the numerators: node rows sum the branch flows, element rows the
-            # pressure drop minus friction (FluidNetwork.rhs before the division by C or I)
+            # linear part of the rates in the pressure state (FluidNetwork.content_rates)
             L = np.zeros((nf, nf))
             L[:nn, :nn] = -(net.EvT / net.vR) @ net.Ev
             L[:nn, nn:] = -net.EeT
-            L[nn:, :nn] = net.Ee
-            L[nn:, nn:] = np.diag(-net.eR)
-            Cm = net.compliance(self.x0[:nn], np.zeros(self.n_struts))
-            D = 1.0 / (np.r_[Cm, net.eI] * self.scale)
-            W = D[:, None] * L * self.scale[None, :]
-            Bz = np.zeros((nf, self.n_struts))
-            Bz[:nn] = D[:nn, None] * net.G
-            # one matrix for [xi, zdot]: a single dot product per call
-            self._WB = np.hstack([W, Bz])
-            self._n0 = D * (L @ self.x0)
+            L[nn:, :nn] = net.Ee / net.eI[:, None]
+            L[nn:, nn:] = np.diag(-net.eR / net.eI)
+            self.W = L * self.scale[None, :] / self.cscale[:, None]    # scaled rates per p_s, Q_s
+            #: d p_s / dz: linear nodes (chambers) only; accumulators are on no strut
+            self.Hz = net.G / (self.Cm * self.scale[:nn])[:, None]
+            self.Bz = self.W[:, :nn] @ self.Hz
+            self._WB = np.hstack([self.W, self.Bz])   # one dot product with [xi, z] per call
+            self._n0 = (L @ self.x0) / self.cscale
             self._has_n0 = bool(np.any(self._n0 != 0.0))
-            # pressure-dependent compliances: polytropic accumulators only
-            self._acc = []
-            for k, i in enumerate(net.acc_idx):
-                if net.acc_linear[k]:
-                    continue
-                oil = float(net.V0[i] / net.fluid.beta(self.x0[i]))
-                self._acc.append((int(i), float(self.x0[i]), float(self.scale[i]), float(Cm[i]),
-                                  oil, float(net.acc_Vm[k]), float(net.acc_n[k]),
-                                  1.0 / float(net.acc_n[k]), 1e-3 * net.mean_pressure))
-        self._acc_laws = self._accumulator_laws() if self.folded else ()
-        #: ``function(xi, z, zdot)``: the same as calling the object, one call level less
+            self._acc_k = [k for k in range(len(net.acc_idx)) if not net.acc_linear[k]]
+        self._own_inverses = None
+        #: ``function(xi, z)``: the same as calling the object, one call level less
         self.function = self._build()
 
-    def __call__(self, xi, z, zdot) -> np.ndarray:
-        """Scaled rates for scaled state ``xi`` (sequence), ``z`` and ``zdot`` (sequences)."""
-        return self.function(xi, z, zdot)
+    def __call__(self, xi, z) -> np.ndarray:
+        """Scaled rates for scaled state ``xi`` (sequence) and ``z`` (sequence)."""
+        return self.function(xi, z)
 
-    def _accumulator_laws(self):
-        """Per polytropic accumulator: (state index, x0, scale, C_m, law) where ``law(p)`` gives
-        the compliance C(p) and dC/dp, the law of FluidNetwork.compliance: oil + V(p)/(n p)
-        with V(p) = V_m (p_m/p)^(1/n), the pressure clipped at the floor inside V."""
-        pm = self.net.mean_pressure
-        out = []
-        for i, x0, s, Cm, oil, Vm, n, inv_n, floor in self._acc:
-            a, e = Vm * pm ** inv_n / n, -(1.0 + inv_n)   # V/(n p) = a p^e above the floor
-            K = Vm * (pm / floor) ** inv_n / n            # V/(n p) = K / p below it
+    def _inverses(self, polytropic_only: bool = True) -> list[tuple[int, float, _AccumulatorInverse]]:
+        """(state index, content per scaled unit, inverse) per (polytropic) accumulator."""
+        net = self.net
+        ks = [k for k in range(len(net.acc_idx)) if not (polytropic_only and net.acc_linear[k])]
+        return [(int(net.acc_idx[k]), float(self.cscale[int(net.acc_idx[k])]),
+                 _AccumulatorInverse(net, k)) for k in ks]
 
-            def law(p, oil=oil, a=a, e=e, K=K, floor=floor):
-                if p > floor:
-                    g = a * p ** e
-                    return oil + g, e * g / p
-                p = p or 1e-300
-                return oil + K / p, -K / (p * p)
-
-            out.append((i, x0, s, Cm, law))
-        return tuple(out)
+    def _pressure_changes(self, xi, z, inverses) -> np.ndarray:
+        """Node pressure deviations [Pa] of one state (closed form, accumulators by their
+        scalar inverses)."""
+        net, nn = self.net, self.nn
+        dm = self.cscale[:nn] * np.asarray(xi, float)[:nn]
+        dp = net.fluid.pressure_change(net.mean_pressure, net.strain_changes(dm, z))
+        for i, c, inv in inverses:
+            dp[i] = inv(dm[i])
+        return dp
 
     def _build(self):
         """The per-call function, with every constant bound to a local name."""
         if not self.folded:
-            net, x0, scale = self.net, self.x0, self.scale
+            nn, net, cs = self.nn, self.net, self.cscale
+            inverses = self._inverses(polytropic_only=False)
+            changes = self._pressure_changes
 
-            def general(xi, z, zdot):
-                x = x0 + scale * np.asarray(xi, float)
-                return net.rhs(x, np.asarray(z, float), np.asarray(zdot, float)) / scale
+            def general(xi, z):
+                # pressure deviations, not absolute pressures: only differences enter
+                dp = changes(xi, z, inverses)
+                return net.content_rates(np.concatenate((dp, cs[nn:] * np.asarray(xi[nn:], float)))) / cs
 
             return general
         dot, array = self._WB.dot, np.array
         n0 = self._n0 if self._has_n0 else None
-        acc = self._acc_laws
+        acc = [(i, c, inv.function, 1.0 / self.scale[i]) for i, c, inv in self._inverses()]
 
-        def folded(xi, z, zdot):
-            r = dot(array([*xi, *zdot], float))
+        def folded(xi, z):
+            v = [*xi, *z]
+            for i, c, inv, s_inv in acc:   # an accumulator column takes the node's p_s
+                v[i] = inv(c * v[i]) * s_inv
+            r = dot(array(v, float))
             if n0 is not None:
                 r += n0
-            for i, x0, s, Cm, law in acc:   # correct the compliance from C_m to C(p)
-                r[i] *= Cm / law(x0 + s * xi[i])[0]
             return r
 
         return folded
 
-    def jacobian(self, xi, z, zdot):
-        """Exact derivatives of the scaled rates: (d/dxi, d/dz, d/dzdot) [scaled units]."""
+    # ------------------------------------------------------------ states
+    def pressure_state(self, xi, z) -> np.ndarray:
+        """The SI pressure state ``[p, Q]`` from scaled contents xi and compressions z
+        (rows of samples allowed)."""
         xi = np.asarray(xi, float)
+        if xi.ndim == 1:
+            if self._own_inverses is None:   # own caches: the solver's calls stay untouched
+                self._own_inverses = self._inverses(polytropic_only=False)
+            dp = self._pressure_changes(xi, z, self._own_inverses)
+            return np.concatenate((self.x0[:self.nn] + dp, self.scale[self.nn:] * xi[self.nn:]))
+        y = self.cscale * xi
+        return self.net.pressure_state(y, z, self.scale[:self.nn] * xi[..., :self.nn])
+
+    def coordinates(self, x, z) -> np.ndarray:
+        """Scaled contents xi of SI pressure state x at compressions z (rows allowed)."""
+        return self.net.content_state(x, z) / self.cscale
+
+    # ------------------------------------------------------------ derivatives
+    def jacobian(self, xi, z, x=None):
+        """Exact derivatives of the scaled rates: (d/dxi, d/dz) [scaled units].  x: the
+        pressure state of (xi, z) if known (saves the inversion)."""
+        z = np.asarray(z, float)
+        cs = self.cscale
+        if x is None and not (self.folded and not self._acc_k):
+            x = self.pressure_state(xi, z)
         if not self.folded:
-            s = self.scale
-            Jf, Jz, Jzd = self.net.jacobian(self.x0 + s * xi, np.asarray(z, float),
-                                            np.asarray(zdot, float))
-            return Jf * (s[None, :] / s[:, None]), Jz / s[:, None], Jzd / s[:, None]
-        nf = self.n_states
-        W, Bz = self._WB[:, :nf], self._WB[:, nf:]
-        c = np.ones(nf)
-        dc = np.zeros(nf)
-        for i, x0, s, Cm, law in self._acc_laws:
-            C, dC = law(x0 + s * xi[i])
-            c[i] = Cm / C
-            dc[i] = -Cm * dC * s / (C * C)          # d c_i / d xi_i
-        y = W @ xi + Bz @ np.asarray(zdot, float) + self._n0   # rates before the correction
-        Jf = c[:, None] * W
-        Jf[np.diag_indices(nf)] += y * dc
-        return Jf, np.zeros_like(Bz), c[:, None] * Bz
+            Jy, Jz = self.net.content_jacobian(x, z)
+            return Jy * (cs[None, :] / cs[:, None]), Jz / cs[:, None]
+        Jf = self.W.copy()
+        if self._acc_k:
+            C = self.net.compliance(x[:self.nn], z)
+            for k in self._acc_k:
+                i = int(self.net.acc_idx[k])
+                Jf[:, i] *= self.Cm[i] / C[i]          # d p_s / d xi_i = C_m / C(p)
+        return Jf, self.Bz.copy()
 
-    def strut_force_terms(self) -> list[tuple[float, list[tuple[int, float]]]]:
-        """Per strut ``(F0, [(state index, coefficient), ...])``: the exact strut force on the
-        body ``G^T (p - p_ambient)`` [N] written as ``F0 + sum(coefficient * xi[index])``."""
+    def strut_force_jacobian(self, xi, z, x=None):
+        """Derivatives of the strut forces on the body [N]: (d/dxi, d/dz).  x: the pressure
+        state of (xi, z) if known."""
         net = self.net
-        nn = net.n_nodes
-        out = []
-        for j in range(self.n_struts):
-            g = net.G[:, j]
-            idx = np.flatnonzero(g)
-            F0 = float(g[idx] @ (self.x0[idx] - net.ambient_pressure))
-            out.append((F0, [(int(i), float(g[i] * self.scale[i])) for i in idx if i < nn]))
-        return out
+        nn = self.nn
+        if x is None:
+            x = self.pressure_state(xi, z)
+        C = net.compliance(x[:nn], z)
+        GC = net.G.T / C[None, :]                          # dF/dm
+        Fxi = np.zeros((self.n_struts, self.n_states))
+        Fxi[:, :nn] = GC * self.cscale[None, :nn]
+        Fz = GC @ (net.G * np.broadcast_to(net.piston_factor(x[:nn]), (nn,))[:, None])
+        return Fxi, Fz
 
-    def strut_forces(self, xi) -> np.ndarray:
-        """Strut forces [N] from scaled states (reference for :meth:`strut_force_terms`)."""
-        return self.net.strut_forces(self.x0 + self.scale * np.asarray(xi, float))
+    # ------------------------------------------------------------ strut forces
+    def strut_force_function(self, j: int):
+        """``force(xi, offset, zj) -> F`` [N]: strut j's pressure force on the body
+        ``G_j^T (p - p_ambient)`` from the ODE1 coordinate list ``xi`` (the network's states
+        start at ``offset``) and the strut's own compression ``zj`` [m].
+
+        A chamber lies on one strut, so its pressure depends on that strut's compression
+        only.  Folded networks: ``F = F0 + sum(c_k xi_k) + d zj`` (exact, a few multiply-adds).
+        """
+        net = self.net
+        g = net.G[:, j]
+        idx = np.flatnonzero(g)
+        F0 = float(g[idx] @ (self.x0[idx] - net.ambient_pressure))
+        if self.folded:
+            terms = [(int(i), float(g[i] * self.scale[i])) for i in idx]
+            d = float(sum(g[i] * self.scale[i] * self.Hz[i, j] for i in idx))
+            cross = [k for k in range(self.n_struts) if k != j
+                     and any(self.Hz[i, k] != 0.0 for i in idx)]
+            if cross:   # not possible with Chamber nodes; guards a future node type
+                raise ValueError(f"strut {net.struts[j]}: its chamber pressures depend on other struts")
+
+            def force(xi, offset, zj):
+                f = F0 + d * zj
+                for i, c in terms:
+                    f += c * xi[offset + i]
+                return f
+
+            force.terms, force.F0, force.d = terms, F0, d
+            return force
+        # general networks: each chamber pressure in closed form from its content and zj
+        # (FluidNetwork.strain_changes and Fluid.pressure_change, on Python floats)
+        fluid = net.fluid
+        gm = float(fluid.strain(net.mean_pressure))
+        k = float(fluid.bulk_modulus_slope)
+        b_m = float(fluid.beta(net.mean_pressure))
+        pressure_change = fluid.pressure_change
+        nodes = [(int(i), float(g[i]), float(net.V0[i]), bool(net.coupled[i]), float(self.cscale[i]))
+                 for i in idx]
+        expm1, pm = math.expm1, net.mean_pressure
+
+        def general(xi, offset, zj):
+            f = F0
+            for i, gi, V0, coupled, cs in nodes:
+                dm, Gz = cs * xi[offset + i], gi * zj
+                dg = (dm + Gz * (1.0 + gm)) / (V0 - Gz) if coupled else (dm + Gz) / V0
+                if k == 0.0:
+                    dp = b_m * dg
+                else:
+                    dp = b_m * expm1(k * dg) / k
+                    if b_m + k * dp <= 0.02 * fluid.bulk_modulus:   # near beta's floor
+                        dp = float(pressure_change(pm, dg))
+                f += gi * dp
+            return f
+
+        return general
+
+    def strut_forces(self, xi, z) -> np.ndarray:
+        """Strut forces [N] from scaled contents (reference for :meth:`strut_force_function`)."""
+        return self.net.strut_forces(self.pressure_state(xi, z))

@@ -43,8 +43,40 @@ class Fluid:
         dp = np.asarray(p) - self.reference_pressure
         if self.bulk_modulus_slope == 0.0:
             return dp / self.bulk_modulus
+        k, b0 = self.bulk_modulus_slope, self.bulk_modulus
+        b = b0 + k * dp
+        b_min = 0.01 * b0
+        # where beta is held at its 1 % floor the strain continues linearly (dg/dp = 1/b_min)
+        dp_min = (b_min - b0) / k
+        return np.where(b > b_min, np.log(np.maximum(b, b_min) / b0) / k,
+                        np.log(0.01) / k + (dp - dp_min) / b_min)
+
+    def strain_change(self, p0, dp):
+        """g(p0 + dp) - g(p0) [-], accurate for small dp [Pa] (no cancellation)."""
+        dp = np.asarray(dp, float)
+        if self.bulk_modulus_slope == 0.0:
+            return dp / self.bulk_modulus
         k = self.bulk_modulus_slope
-        return np.log(self.beta(p) / self.bulk_modulus) / k
+        b0 = self.beta(p0)
+        b = self.bulk_modulus + k * (np.asarray(p0) + dp - self.reference_pressure)
+        ok = np.minimum(b, b0) > 0.01 * self.bulk_modulus   # both ends above the floor
+        exact = np.log1p(np.where(ok, k * dp / b0, 0.0)) / k
+        if np.all(ok):
+            return exact
+        return np.where(ok, exact, self.strain(np.asarray(p0) + dp) - self.strain(p0))
+
+    def pressure_change(self, p0, dg):
+        """Inverse of :meth:`strain_change`: dp [Pa] with ``g(p0 + dp) - g(p0) = dg``."""
+        dg = np.asarray(dg, float)
+        if self.bulk_modulus_slope == 0.0:
+            return dg * self.bulk_modulus
+        k, b0 = self.bulk_modulus_slope, self.bulk_modulus
+        b = self.beta(p0)
+        dp = b * np.expm1(k * dg) / k
+        # below the 1 % floor of beta the strain continues linearly (see strain)
+        dp_clip = self.reference_pressure + (0.01 * b0 - b0) / k - np.asarray(p0)
+        dg_clip = self.strain_change(p0, dp_clip)
+        return np.where(dg > dg_clip, dp, dp_clip + (dg - dg_clip) * 0.01 * b0)
 
     @property
     def wave_speed(self) -> float:

@@ -13,6 +13,11 @@ Equations (see :mod:`.elements` for each law):
 
 Everything is vectorised over nodes and branches; :meth:`FluidNetwork.jacobian` is the exact
 derivative of :meth:`FluidNetwork.rhs`.
+
+The same equations in conservative form (what the Exudyn model integrates): the state
+``y = [m (oil content per node, m^3 at the reference pressure), Q]`` with ``dm_i/dt`` = the
+branch flows into node i (:meth:`FluidNetwork.content_rates`) and the pressures recovered from
+``m = m(p, z)`` (:meth:`FluidNetwork.node_pressures`).
 """
 
 from __future__ import annotations
@@ -165,21 +170,37 @@ class FluidNetwork:
         """Static state: every node at the mean pressure, no flow."""
         return np.r_[np.full(self.n_nodes, self.mean_pressure), np.zeros(self.n_elements)]
 
+    @property
+    def gas_floor(self) -> float:
+        """Pressure [Pa] below which the gas law is continued linearly (1e-3 of the mean).
+
+        Only a run that has already failed a check (emptied accumulator, collapsed gas) gets
+        there; the continuation keeps the content-pressure relation smooth and invertible.
+        """
+        return 1e-3 * self.mean_pressure
+
     def gas_volume(self, p_acc: np.ndarray) -> np.ndarray:
-        """Accumulator gas volumes [m^3] at accumulator pressures p_acc [Pa]."""
-        p = np.maximum(p_acc, 1e-3 * self.mean_pressure)
-        V = self.acc_Vm * (self.mean_pressure / p) ** (1.0 / self.acc_n)
+        """Accumulator gas volumes [m^3] at accumulator pressures p_acc [Pa] (last axis)."""
+        p_acc = np.asarray(p_acc, float)
+        n, pm, Vm, floor = self.acc_n, self.mean_pressure, self.acc_Vm, self.gas_floor
+        V = Vm * (pm / np.maximum(p_acc, floor)) ** (1.0 / n)
+        below = p_acc < floor
+        if np.any(below):
+            Vf = Vm * (pm / floor) ** (1.0 / n)
+            V = np.where(below, Vf * (1.0 + (floor - p_acc) / (n * floor)), V)
         if self.acc_linear.any():
-            lin = self.acc_Vm * (1.0 - (p_acc - self.mean_pressure) / (self.acc_n * self.mean_pressure))
+            lin = Vm * (1.0 - (p_acc - pm) / (n * pm))
             V = np.where(self.acc_linear, lin, V)
         return V
 
     def _gas_compliance(self, pa):
-        """dV_gas/dp (sign reversed) [m^3/Pa] and its pressure derivative."""
-        n, pm = self.acc_n, self.mean_pressure
-        V = self.gas_volume(pa)
-        C = V / (n * pa)
-        Cp = -(1.0 + 1.0 / n) * V / (n * pa ** 2)
+        """-dV_gas/dp [m^3/Pa] and its pressure derivative (the derivatives of gas_volume)."""
+        pa = np.asarray(pa, float)
+        n, pm, floor = self.acc_n, self.mean_pressure, self.gas_floor
+        pc = np.maximum(pa, floor)
+        V = self.acc_Vm * (pm / pc) ** (1.0 / n)
+        C = V / (n * pc)
+        Cp = np.where(pa < floor, 0.0, -(1.0 + 1.0 / n) * C / pc)
         if self.acc_linear.any():
             C = np.where(self.acc_linear, self.acc_Vm / (n * pm), C)
             Cp = np.where(self.acc_linear, 0.0, Cp)
@@ -189,14 +210,20 @@ class FluidNetwork:
         """Oil volume per node [m^3] for compliance (dead volumes unless volume coupling)."""
         if not self.any_coupled:
             return self.V0
-        return self.V0 - self.coupled * (self.G @ z)
+        return self.V0 - self.coupled * (np.asarray(z) @ self.G.T)
 
     def compliance(self, p: np.ndarray, z: np.ndarray) -> np.ndarray:
-        """C = dm/dp [m^3/Pa] per node."""
+        """C = dm/dp [m^3/Pa] per node (last axis; leading axes are samples)."""
         C = self.oil_volume(z) / self.fluid.beta(p)
         if len(self.acc_idx):
-            C[self.acc_idx] += self._gas_compliance(p[self.acc_idx])[0]
+            C[..., self.acc_idx] += self._gas_compliance(p[..., self.acc_idx])[0]
         return C
+
+    def piston_factor(self, p: np.ndarray) -> np.ndarray | float:
+        """-dm/d(G z) per node: 1 + g(p) on chambers with volume coupling, else 1."""
+        if not self.any_coupled:
+            return 1.0
+        return np.where(self.coupled, 1.0 + self.fluid.strain(p), 1.0)
 
     def valve_flow(self, dp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Valve flows Q [m^3/s] for pressure drops dp [Pa], and dQ/ddp."""
@@ -211,14 +238,29 @@ class FluidNetwork:
 
     def rhs(self, x: np.ndarray, z: np.ndarray, zdot: np.ndarray) -> np.ndarray:
         """dx/dt for state x, strut compressions z [m] and rates zdot [m/s]."""
+        return self.pressure_rates(x, z, zdot, self.content_rates(x))
+
+    def content_rates(self, x: np.ndarray) -> np.ndarray:
+        """Rates of the content state ``[dm, Q]`` at pressure state x: the oil flowing into
+        each node [m^3/s] (valves and pipe elements; the pistons move no oil across a node's
+        boundary) and dQ/dt [m^3/s^2] of each pipe element.  Leading axes are samples.
+        Only pressure differences enter, so x may hold deviations from the mean pressure."""
+        x = np.asarray(x, float)
         nn = self.n_nodes
-        p, Q = x[:nn], x[nn:]
-        Qv, _ = self.valve_flow(self.Ev @ p)
-        net = self.G @ zdot
-        if self.any_coupled:
-            net = net * np.where(self.coupled, 1.0 + self.fluid.strain(p), 1.0)
-        net -= self.EvT @ Qv + self.EeT @ Q
-        return np.concatenate((net / self.compliance(p, z), (self.Ee @ p - self.eR * Q) / self.eI))
+        p, Q = x[..., :nn], x[..., nn:]
+        Qv, _ = self.valve_flow(p @ self.Ev.T)
+        inflow = -(Qv @ self.Ev) - Q @ self.Ee
+        return np.concatenate((inflow, (p @ self.Ee.T - self.eR * Q) / self.eI), axis=-1)
+
+    def pressure_rates(self, x, z, zdot, content_rates) -> np.ndarray:
+        """dx/dt of the pressure state from the content rates: ``C dp/dt = dm/dt + f G zdot``
+        (``f`` = :meth:`piston_factor`); flows are the same in both states."""
+        x = np.asarray(x, float)
+        nn = self.n_nodes
+        p = x[..., :nn]
+        src = (np.asarray(zdot, float) @ self.G.T) * self.piston_factor(p)
+        pdot = (content_rates[..., :nn] + src) / self.compliance(p, z)
+        return np.concatenate((pdot, content_rates[..., nn:]), axis=-1)
 
     def jacobian(self, x: np.ndarray, z: np.ndarray, zdot: np.ndarray):
         """Exact derivatives of :meth:`rhs`: returns (df/dx, df/dz, df/dzdot)."""
@@ -251,19 +293,138 @@ class FluidNetwork:
             Jz[:nn] = (self.coupled * pdot / (beta * C))[:, None] * self.G
         return J, Jz, Jzdot
 
+    # ------------------------------------------------------------ content state
+    # The Exudyn model integrates the oil content of each node instead of its pressure: the
+    # content rates of a closed circuit sum to zero term by term (each branch flow leaves one
+    # node and enters another), so any linear integrator, Exudyn's trapezoidal ODE1 rule
+    # included, keeps the circuit's oil to round-off whatever the gas law, the strut
+    # kinematics or the mechanical integrator.  Pressures follow from the contents.
+    def node_content(self, p: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """Oil per node [m^3 at the reference pressure]:
+        ``m = V0 (1 + g(p)) - f (G z) - V_gas(p)`` (``f`` = :meth:`piston_factor`)."""
+        p = np.asarray(p, float)
+        g = self.fluid.strain(p)
+        m = self.V0 * (1.0 + g) - (np.asarray(z, float) @ self.G.T) * self.piston_factor(p)
+        if len(self.acc_idx):
+            m[..., self.acc_idx] -= self.gas_volume(p[..., self.acc_idx])
+        return m
+
+    def gas_volume_change(self, dp_acc: np.ndarray) -> np.ndarray:
+        """V_gas(p_m + dp) - V_gas(p_m) [m^3] per accumulator, accurate for small dp [Pa]
+        (no cancellation of the large gas volume)."""
+        dp = np.asarray(dp_acc, float)
+        n, pm, Vm = self.acc_n, self.mean_pressure, self.acc_Vm
+        ratio = np.maximum(dp / pm, self.gas_floor / pm - 1.0)
+        dV = Vm * np.expm1(-np.log1p(ratio) / n)
+        below = dp < self.gas_floor - pm
+        if np.any(below):
+            dV = np.where(below, self.gas_volume(pm + dp) - Vm, dV)
+        if self.acc_linear.any():
+            dV = np.where(self.acc_linear, -Vm * dp / (n * pm), dV)
+        return dV
+
+    def content_change(self, dp: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """Oil content per node relative to the static equilibrium [m^3]:
+        ``m(p_m + dp, z) - m(p_m, 0)`` (:meth:`node_content`), computed from the pressure
+        deviations dp [Pa] without cancelling large volumes, so that it resolves a
+        millipascal in a 2 MPa node (the Newton iterations of the solver need that)."""
+        dp = np.asarray(dp, float)
+        pm = self.mean_pressure
+        m = (self.V0 * self.fluid.strain_change(pm, dp)
+             - (np.asarray(z, float) @ self.G.T) * self.piston_factor(pm + dp))
+        if len(self.acc_idx):
+            m[..., self.acc_idx] -= self.gas_volume_change(dp[..., self.acc_idx])
+        return m
+
+    def content_state(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """Content state ``[dm, Q]`` (oil content relative to the static equilibrium, pipe
+        flows) from pressure state x and strut compressions z."""
+        x = np.asarray(x, float)
+        nn = self.n_nodes
+        return np.concatenate((self.content_change(x[..., :nn] - self.mean_pressure, z),
+                               x[..., nn:]), axis=-1)
+
+    def strain_changes(self, dm: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """Oil strain change ``g(p) - g(p_m)`` [-] of every node without gas holding content
+        change dm [m^3] at strut compressions z, in closed form (:meth:`content_change`
+        solved for the strain: ``dm = (V0 - c Gz) dg - Gz (1 + c g(p_m))``, c = 1 on chambers
+        with volume coupling); accumulator entries are meaningless."""
+        dm = np.asarray(dm, float)
+        Gz = np.asarray(z, float) @ self.G.T
+        V0 = np.where(self.V0 > 0, self.V0, 1.0)
+        if not self.any_coupled:
+            return (dm + Gz) / V0
+        gm = float(self.fluid.strain(self.mean_pressure))
+        return np.where(self.coupled, (dm + Gz * (1.0 + gm)) / (V0 - Gz), (dm + Gz) / V0)
+
+    def pressure_changes(self, dm: np.ndarray, z: np.ndarray, dp_start=None) -> np.ndarray:
+        """Node pressure deviations dp [Pa] from the mean holding content changes dm [m^3] at
+        strut compressions z (inverse of :meth:`content_change`).  Closed form for nodes
+        without gas; Newton's method for accumulators (their content increases with p and is
+        concave in it, dm/dp = C > 0, so it converges from any start), starting from
+        ``dp_start`` if given.  Raises :class:`~his_exudyn.errors.SimulationError` if it
+        does not converge.
+        """
+        dm = np.asarray(dm, float)
+        pm = self.mean_pressure
+        dp = self.fluid.pressure_change(pm, self.strain_changes(dm, z))
+        a = self.acc_idx
+        if not len(a):
+            return dp
+        dma = dm[..., a]
+        V0a = self.V0[a]
+        dpa = (dma / self.compliance(np.full(dm.shape, pm), z)[..., a] if dp_start is None
+               else np.array(np.asarray(dp_start, float)[..., a], copy=True))
+        tol = 1e-9 * pm   # then one more (quadratic) step is at round-off
+        for _ in range(60):
+            C = V0a / self.fluid.beta(pm + dpa) + self._gas_compliance(pm + dpa)[0]
+            step = (V0a * self.fluid.strain_change(pm, dpa) - self.gas_volume_change(dpa)
+                    - dma) / C
+            dpa -= step
+            if np.all(np.abs(step) <= tol) or not np.all(np.isfinite(step)):
+                dp[..., a] = dpa   # converged, or non-finite (reported by the run-time checks)
+                return dp
+        from ..errors import SimulationError
+        raise SimulationError("fluid network: the accumulator pressures cannot be found from "
+                              "their oil contents (Newton did not converge)")
+
+    def pressure_state(self, y: np.ndarray, z: np.ndarray, dp_start=None) -> np.ndarray:
+        """Pressure state ``[p, Q]`` from content state y (:meth:`content_state`) and strut
+        compressions z."""
+        y = np.asarray(y, float)
+        nn = self.n_nodes
+        dp = self.pressure_changes(y[..., :nn], z, dp_start)
+        return np.concatenate((self.mean_pressure + dp, y[..., nn:]), axis=-1)
+
+    def content_jacobian(self, x: np.ndarray, z: np.ndarray):
+        """Exact derivatives of the content rates at pressure state x: (d/dy, d/dz).
+
+        Through ``dp/dm = 1/C`` and ``dp/dz = f G / C`` (:meth:`piston_factor`)."""
+        nn, ne = self.n_nodes, self.n_elements
+        p = x[:nn]
+        _, dQv = self.valve_flow(self.Ev @ p)
+        C = self.compliance(p, z)
+        Lp = -(self.EvT * dQv) @ self.Ev       # d(inflow)/dp
+        Jy = np.zeros((nn + ne, nn + ne))
+        Jy[:nn, :nn] = Lp / C[None, :]
+        Jy[:nn, nn:] = -self.EeT
+        Jy[nn:, :nn] = self.Ee / self.eI[:, None] / C[None, :]
+        Jy[nn:, nn:] = np.diag(-self.eR / self.eI)
+        dpdz = self.G * (self.piston_factor(p) / C)[:, None]
+        Jz = np.vstack((Lp @ dpdz, (self.Ee @ dpdz) / self.eI[:, None]))
+        return Jy, Jz
+
     # ------------------------------------------------------------ invariants
     def stored_oil(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
-        """Oil stored per circuit [m^3 at the reference pressure], conserved in a closed circuit.
+        """Oil stored per circuit [m^3 at the reference pressure], conserved in a closed circuit
+        (the sum of :meth:`node_content` over the circuit's nodes)."""
+        m = self.node_content(np.asarray(x, float)[..., :self.n_nodes], z)
+        return m @ self.circuit_sum.T
 
-        m_i = V0_i (1 + g(p_i)) - (G z)_i * (1 + g(p_i) if volume coupling else 1) - V_gas,i(p_i).
-        """
-        p = x[:self.n_nodes]
-        g = self.fluid.strain(p)
-        Gz = self.G @ z
-        m = self.V0 * (1.0 + g) - Gz * np.where(self.coupled, 1.0 + g, 1.0)
-        if len(self.acc_idx):
-            m[self.acc_idx] -= self.gas_volume(p[self.acc_idx])
-        return np.bincount(self.circuit_of_node, weights=m, minlength=len(self.circuits))
+    @property
+    def circuit_sum(self) -> np.ndarray:
+        """(n_circuits, n_nodes) 0/1 matrix summing node quantities per circuit."""
+        return (self.circuit_of_node[None, :] == np.arange(len(self.circuits))[:, None]).astype(float)
 
     def dissipated_power(self, x: np.ndarray) -> np.ndarray:
         """Hydraulic power turned into heat [W] per valve and per pipe element (each >= 0)."""
