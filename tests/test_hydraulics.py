@@ -144,3 +144,37 @@ def test_strut_force_at_rest_is_mean_pressure_on_the_rod_area():
     net = _halfcar_network()
     F = net.strut_forces(net.equilibrium_state())
     assert F == pytest.approx([2e6 * (506.7e-6 - 412.4e-6)] * 2, rel=1e-12)
+
+
+@pytest.mark.parametrize("slope", [0.0, 8.0])
+def test_strain_changes_are_exact_and_invert(slope):
+    """g(p0 + dp) - g(p0) without cancellation, and its inverse, across beta's 1 % floor
+    (below it the strain continues linearly, dg/dp = 1/beta everywhere)."""
+    f = Fluid(1.4e9, 870.0, 0.05, 2e6, slope)
+    dp = np.array([-3e8, -1.75e8, -1e6, -1.0, 0.0, 1e-3, 1e5, 3e6, 2e8])
+    for p0 in (2e6, 5e7, -1.7e8):
+        dg = f.strain_change(p0, dp)
+        # (the difference of strains is the inexact side: it cancels to ~1e-16 absolute)
+        assert np.allclose(dg, f.strain(p0 + dp) - f.strain(p0), rtol=1e-9, atol=1e-15)
+        assert np.allclose(f.pressure_change(p0, dg), dp, rtol=1e-12, atol=1e-6)
+    # small changes keep their relative accuracy (a millipascal at 2 MPa)
+    assert f.strain_change(2e6, 1e-3) == pytest.approx(1e-3 / 1.4e9, rel=1e-12)
+    # dg/dp = 1/beta, also on the floor
+    for p in (2e6, -1.8e8):
+        h = 1.0
+        num = (f.strain(p + h) - f.strain(p - h)) / (2 * h)
+        assert num == pytest.approx(1.0 / f.beta(p), rel=1e-6)
+
+
+def test_content_state_round_trip_and_small_deviations():
+    """The content state (oil per node relative to the equilibrium) resolves millipascals and
+    gives back the pressures, for every node kind and the polytropic gas law."""
+    net = HalfCarRollPlane(P.default()).network
+    x = net.equilibrium_state()
+    x[:net.n_nodes] += 1e-3                     # 1 mPa everywhere
+    z = np.array([1e-3, -2e-3])
+    y = net.content_state(x, z)
+    assert np.allclose(net.pressure_state(y, z), x, rtol=0, atol=1e-9)
+    C = net.compliance(x[:net.n_nodes], z)
+    y0 = net.content_state(net.equilibrium_state(), z)
+    assert np.allclose(y[:net.n_nodes] - y0[:net.n_nodes], 1e-3 * C, rtol=1e-6)

@@ -56,13 +56,13 @@ class Fluid:
         dp = np.asarray(dp, float)
         if self.bulk_modulus_slope == 0.0:
             return dp / self.bulk_modulus
-        k = self.bulk_modulus_slope
-        b0 = self.beta(p0)
-        b = self.bulk_modulus + k * (np.asarray(p0) + dp - self.reference_pressure)
-        ok = np.minimum(b, b0) > 0.01 * self.bulk_modulus   # both ends above the floor
-        exact = np.log1p(np.where(ok, k * dp / b0, 0.0)) / k
-        if np.all(ok):
-            return exact
+        k, b_min = self.bulk_modulus_slope, 0.01 * self.bulk_modulus
+        b0 = self.bulk_modulus + k * (np.asarray(p0, float) - self.reference_pressure)
+        b = b0 + k * dp
+        if np.all(b > b_min) and np.all(b0 > b_min):   # both ends above the floor
+            return np.log1p(k * dp / b0) / k
+        ok = np.minimum(b, b0) > b_min
+        exact = np.log1p(np.where(ok, k * dp / np.maximum(b0, b_min), 0.0)) / k
         return np.where(ok, exact, self.strain(np.asarray(p0) + dp) - self.strain(p0))
 
     def pressure_change(self, p0, dg):
@@ -71,12 +71,22 @@ class Fluid:
         if self.bulk_modulus_slope == 0.0:
             return dg * self.bulk_modulus
         k, b0 = self.bulk_modulus_slope, self.bulk_modulus
-        b = self.beta(p0)
-        dp = b * np.expm1(k * dg) / k
-        # below the 1 % floor of beta the strain continues linearly (see strain)
-        dp_clip = self.reference_pressure + (0.01 * b0 - b0) / k - np.asarray(p0)
-        dg_clip = self.strain_change(p0, dp_clip)
-        return np.where(dg > dg_clip, dp, dp_clip + (dg - dg_clip) * 0.01 * b0)
+        b_min = 0.01 * b0
+        b = b0 + k * (np.asarray(p0, float) - self.reference_pressure)   # beta(p0), unclipped
+        if np.all(b > b_min):
+            # log(beta(p) / beta(p0)) = k dg while beta stays above its 1 % floor
+            dp = b * np.expm1(k * dg) / k
+            dg_floor = np.log(b_min / b) / k
+            if np.all(dg > dg_floor):
+                return dp
+            return np.where(dg > dg_floor, dp, (b_min - b) / k + (dg - dg_floor) * b_min)
+        # p0 itself on the floor: invert the strain law of :meth:`strain` directly
+        g = self.strain(p0) + dg
+        g_floor = math.log(0.01) / k
+        p = self.reference_pressure + np.where(
+            g > g_floor, b0 * np.expm1(k * np.maximum(g, g_floor)) / k,
+            (b_min - b0) / k + (g - g_floor) * b_min)
+        return p - np.asarray(p0, float)
 
     @property
     def wave_speed(self) -> float:
