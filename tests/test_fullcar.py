@@ -1,0 +1,344 @@
+"""The full car (FullCar): a new template through the unchanged analyses and simulation.
+
+Physics checked: two identical half cars joined front and rear reproduce the half car's
+modes (and the split of its hop pairs), the analytic and the Exudyn linearisations agree,
+the exact 3-D geometry of the template is the Exudyn body's, and the simulated car keeps
+its symmetries and its oil.
+
+Why the half car's modes reappear (a = b): the full car is mirror symmetric front/rear, so
+each mode is front-rear symmetric or antisymmetric.  In a symmetric mode phi = 0 and each
+axle carries half of the body (mass 2M/2 = M, roll inertia 2I/2 = I) on the half car's wheels,
+springs, tyres and circuits: these are the half car's equations, so bounce, roll, hop 1 and
+hop 2 are the half car's eigenvalues, whatever the pitch inertia.  In an antisymmetric mode
+y_v = theta = 0.  Its in-phase part (pitch with both axles' wheels in phase): the body's
+kinetic energy is (2M/2) ydot_v^2 + (Ip/2) phidot^2 = (M/2)(ydot_f^2 + ydot_r^2) with the axle
+heights y_f,r = y_v +- a phi exactly when Ip = 2M a^2 (the default 2M a b, "dynamic index 1"),
+so each axle again carries a mass M: pitch = bounce and hop 1 appears twice.  Its anti-phase
+part is the warp (front axle rolls against the rear): the body cannot follow, theta = 0, so
+it is the half car's hop 2 with the roll locked, not hop 2: the anti-phase hops do not pair.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import pytest
+
+from his_exudyn import params as P
+from his_exudyn.analysis.linearize import ExudynStateDerivative, linearize, relative_difference
+from his_exudyn.analysis.modes import compute_modes
+from his_exudyn.road import HalfSineBump, RoadInput, SmoothStep
+from his_exudyn.simulate import simulate
+from his_exudyn.vehicles import FullCar, HalfCarRollPlane
+
+WHEELS = ["front_left", "front_right", "rear_left", "rear_right"]
+HALF = ["bounce", "roll", "hop1", "hop2"]
+EIG_TOL = 1e-9
+
+
+def _rel(a: complex, b: complex) -> float:
+    return abs(a - b) / abs(b)
+
+
+@functools.lru_cache(maxsize=None)
+def half_modes(locked_roll: bool = False):
+    """The half car's modes; ``locked_roll``: roll inertia 1e15 kg m^2 (no body roll)."""
+    car = HalfCarRollPlane(P.default())
+    if locked_roll:
+        car.I = 1e15   # beyond the parameter file's plausible range, so set on the template
+    return {m.name: m.eigenvalue for m in compute_modes(car).modes}
+
+
+@functools.lru_cache(maxsize=None)
+def full_modes(**kwargs):
+    return compute_modes(FullCar(P.default(), **kwargs))
+
+
+def _count(values, ref, tol=EIG_TOL) -> int:
+    return sum(_rel(v, ref) < tol for v in values)
+
+
+# ---------------------------------------------------------------- two half cars joined
+def test_symmetric_full_car_has_the_half_cars_modes_and_pairs():
+    half, warp = half_modes(), half_modes(locked_roll=True)["hop2"]
+    result = full_modes()   # a = b, Ip = 2M a b = 2M a^2
+    assert {m.name for m in result.modes if m.name} == set(FullCar.mode_patterns)
+    mb = [m.eigenvalue for m in result.modes]
+    assert all(m.kind == "multibody" for m in result.modes if m.name)
+    # every half-car mode (front-rear symmetric); bounce and hop 1 once more in their
+    # antisymmetric copies: pitch, and the hop with the axles in anti-phase
+    assert _count(mb, half["bounce"]) == 2 and _count(mb, half["hop1"]) == 2
+    assert _count(mb, half["roll"]) == 1 and _count(mb, half["hop2"]) == 1
+    assert _rel(result.mode("bounce").eigenvalue, half["bounce"]) < EIG_TOL
+    assert _rel(result.mode("pitch").eigenvalue, half["bounce"]) < EIG_TOL   # a pitch mode
+    assert _rel(result.mode("roll").eigenvalue, half["roll"]) < EIG_TOL
+    for name in ("hop1_front", "hop1_rear"):
+        assert _rel(result.mode(name).eigenvalue, half["hop1"]) < EIG_TOL
+    # the anti-phase pair splits into hop 2 (front and rear together, the body rolls) and the
+    # warp, which is the roll-locked half car's hop 2
+    anti = sorted([result.mode("hop2_front").eigenvalue, result.mode("hop2_rear").eigenvalue],
+                  key=lambda l: l.imag)
+    assert _rel(anti[0], half["hop2"]) < EIG_TOL and _rel(anti[1], warp) < EIG_TOL
+    assert _rel(warp, half["hop2"]) > 0.1
+
+
+def test_other_pitch_inertia_keeps_the_symmetric_modes_and_splits_the_pairs():
+    half = half_modes()
+    result = full_modes(pitch_inertia=1500.0)   # dynamic index 1500 / (1500 kg 1.69 m^2) = 0.59
+    mb = [m.eigenvalue for m in result.modes]
+    for name in HALF:   # front-rear symmetric modes: phi = 0, the pitch inertia never enters;
+        assert _count(mb, half[name]) == 1, name   # once only: the bounce/hop 1 copies moved
+    pitch = result.mode("pitch")
+    assert pitch.kind == "multibody" and pitch.participation["pitch"] > 0.5
+    assert _rel(pitch.eigenvalue, half["bounce"]) > 0.1   # a lighter pitch inertia: faster
+    assert abs(pitch.eigenvalue) > abs(half["bounce"])
+
+
+def test_roll_modes_do_not_depend_on_the_centre_of_mass_position():
+    # the roll subspace (theta, anti-phase wheels) has identical axles coupled by theta alone,
+    # whatever their distances to the centre of mass: roll, hop 2 and warp stay
+    half, warp = half_modes(), half_modes(locked_roll=True)["hop2"]
+    result = full_modes(cg_to_front=1.1)
+    mb = [m.eigenvalue for m in result.modes]
+    assert _rel(result.mode("roll").eigenvalue, half["roll"]) < EIG_TOL
+    assert _count(mb, half["hop2"]) == 1 and _count(mb, warp) == 1
+    # while bounce and pitch couple and move away from the half car's bounce
+    assert _count(mb, half["bounce"], 1e-3) == 0
+    assert result.mode("bounce").participation["pitch"] > 0.1
+
+
+# ---------------------------------------------------------------- analytic vs Exudyn
+@pytest.mark.parametrize("cg_to_front, overrides", [(None, {}), (1.1, {}),
+                                                    (1.1, {"cylinder.mount_half_track": 0.7})])
+def test_analytic_and_exudyn_linearisations_agree(cg_to_front, overrides):
+    car = FullCar(P.load(overrides=overrides), cg_to_front=cg_to_front)
+    a, e = linearize(car, "analytic"), linearize(car, "exudyn")
+    As, Brs, Brds, _ = a.scaled()
+    Es, Ers, Erds, _ = e.scaled()
+    assert a.n_states == 14 + 32    # 7 DOFs and their rates, 4 circuits of 8 fluid states
+    assert relative_difference(Es, As) < 1e-6
+    assert relative_difference(Ers, Brs) < 1e-6
+    assert relative_difference(Erds, Brds) < 1e-6
+    # yaw and horizontal translations: only the tilted body's mass coupling (third order)
+    assert e.info["idle_acceleration"] < 1e-12
+
+
+# ---------------------------------------------------------------- geometry
+def _built(cg_to_front=1.1):
+    import exudyn as exu
+    car = FullCar(P.load(overrides={"cylinder.mount_half_track": 0.7}), cg_to_front=cg_to_front)
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    handle = car.build_exudyn(mbs, {w: RoadInput() for w in WHEELS})
+    mbs.Assemble()
+    handle.finalize_indices()
+    return car, sc, mbs, handle
+
+
+def test_closed_form_strut_kinematics_match_the_template_and_the_exudyn_markers():
+    import exudyn as exu
+    car, sc, mbs, handle = _built()
+    sd = mbs.systemData
+    n2 = sd.ODE2Size()
+    assert n2 == 4 + 6 and list(handle.dof_sign) == [1.0] * 7
+    OVT = exu.OutputVariableType
+    rng = np.random.default_rng(7)
+    Q, QD = rng.normal(size=(20, 7)) * 0.05, rng.normal(size=(20, 7))
+    Q[:, 5:] = rng.uniform(-math.pi, math.pi, size=(20, 2))   # any roll and pitch: exact geometry
+    Z, ZD = handle.strut_rows(Q, QD)
+    for k in range(len(Q)):
+        z, zd = car.strut_kinematics(Q[k], QD[k])
+        assert np.allclose(Z[k], z, rtol=0, atol=1e-15)
+        assert np.allclose(ZD[k], zd, rtol=0, atol=1e-14)
+        # Exudyn coordinates: the idle ones (horizontal translations, yaw) at random values
+        u, v = rng.normal(size=n2), rng.normal(size=n2)
+        u[handle.ode2_index], v[handle.ode2_index] = Q[k], QD[k]
+        zu, zdu = handle.kinematics(u, v)
+        assert np.allclose(zu, z, rtol=0, atol=1e-15) and np.allclose(zdu, zd, rtol=0, atol=1e-14)
+        # what the strut connectors see: marker 1 (wheel) minus marker 0 (mount), vertical (x),
+        # equals z + 0 (one reference height) whatever the yaw
+        sd.SetODE2Coordinates(u.tolist())
+        sd.SetODE2Coordinates_t(v.tolist())
+        pos = [mbs.GetMarkerOutput(m1, OVT.Position)[0] - mbs.GetMarkerOutput(m0, OVT.Position)[0]
+               for m0, m1 in handle.strut_markers]
+        disp = [mbs.GetObjectOutput(c, OVT.Displacement)[0] for c in handle.strut_connectors]
+        vel = [mbs.GetObjectOutput(c, OVT.Velocity)[0] for c in handle.strut_connectors]
+        assert np.allclose(pos, z, rtol=0, atol=1e-15)
+        assert np.allclose(disp, z, rtol=0, atol=1e-15)
+        assert np.allclose(vel, zd, rtol=0, atol=1e-14)
+    assert np.abs(Z).max() > 0.5    # large angles were tried
+
+
+def _central(f, x, h):
+    cols = []
+    for k in range(len(x)):
+        e = np.zeros(len(x))
+        e[k] = h
+        cols.append((f(x + e) - f(x - e)) / (2 * h))
+    return np.array(cols).T
+
+
+def test_jacobians_are_the_derivatives_off_equilibrium():
+    # the geometric terms (lever arms turning with the body) vanish at the equilibrium, where
+    # the linearisation checks them; the Newton matrix uses them everywhere
+    car = FullCar(P.load(overrides={"cylinder.mount_half_track": 0.7}), cg_to_front=1.1)
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        q, qd = rng.normal(size=7) * 0.02, rng.normal(size=7)
+        q[5:] = rng.uniform(-1.0, 1.0, size=2)
+        r, rd = rng.normal(size=4) * 0.01, rng.normal(size=4)
+        F = car.F_strut0 + rng.normal(size=4) * 500.0
+        J = car.applied_forces_jacobian(q, qd, r, rd, F)
+        numeric = [_central(lambda x: car.applied_forces(x, qd, r, rd, F), q, 1e-6),
+                   _central(lambda x: car.applied_forces(q, x, r, rd, F), qd, 1e-3),
+                   _central(lambda x: car.applied_forces(q, qd, x, rd, F), r, 1e-3),
+                   _central(lambda x: car.applied_forces(q, qd, r, x, F), rd, 1e-3),
+                   _central(lambda x: car.applied_forces(q, qd, r, rd, x), F, 1.0)]
+        for exact, num in zip(J, numeric):
+            assert np.allclose(exact, num, rtol=0, atol=1e-7 * np.abs(num).max())
+        Zq, Zdq, Zdqd = car.strut_kinematics_jacobian(q, qd)
+        assert np.allclose(Zq, _central(lambda x: car.strut_kinematics(x, qd)[0], q, 1e-6),
+                           rtol=0, atol=1e-8)
+        assert np.allclose(Zdq, _central(lambda x: car.strut_kinematics(x, qd)[1], q, 1e-6),
+                           rtol=0, atol=1e-8)
+        assert np.allclose(Zdqd, _central(lambda x: car.strut_kinematics(q, x)[1], qd, 1e-3),
+                           rtol=0, atol=1e-8)
+
+
+def test_exudyn_forces_match_the_template_at_large_angles():
+    # Exudyn's generalised forces (3-D body, markers, connectors, fluid user functions) against
+    # the template's applied_forces, at rest (no gyroscopic terms) but far from equilibrium;
+    # struts inboard of the springs, so that each lever arm is checked
+    car = FullCar(P.load(overrides={"cylinder.mount_half_track": 0.7}), cg_to_front=1.1)
+    assert car.bc != car.b
+    f = ExudynStateDerivative(car)
+    sd, mbs, solver = f.mbs.systemData, f.mbs, f.solver
+    rng = np.random.default_rng(11)
+    for _ in range(10):
+        Q = rng.normal(size=7) * 0.02
+        Q[5:] = rng.uniform(-0.6, 0.6, size=2)
+        QD = np.zeros(7)
+        QD[:5] = rng.normal(size=5)        # translational rates only: tyre damping
+        r, rd = rng.normal(size=4) * 0.01, rng.normal(size=4) * 0.1
+        for w, rv, rdv in zip(WHEELS, r, rd):
+            f.roads[w].r, f.roads[w].rd = rv, rdv
+        u = f.u0.copy()
+        u[f.idle] = rng.normal(size=len(f.idle))     # idle coordinates anywhere
+        u[f.idx] = Q
+        v = np.zeros(f.n2)
+        v[f.idx] = QD
+        xi = f.xi0.copy()
+        xi[f.fidx] = rng.normal(size=len(f.fidx)) * 0.1   # oil contents off the equilibrium
+        z, _ = car.strut_kinematics(Q, QD)
+        F = f.handle.fluid_rhs.strut_forces(xi[f.fidx], z)
+        sd.SetODE2Coordinates(u.tolist())
+        sd.SetODE2Coordinates_t(v.tolist())
+        sd.SetODE1Coordinates(xi.tolist())
+        solver.ComputeODE2RHS(mbs)
+        f2 = np.array(solver.GetSystemResidual())[:f.n2]
+        expected = car.applied_forces(Q, QD, r, rd, F)
+        assert np.abs(expected[:5]).max() > 100.0 and np.abs(expected[5:]).max() > 100.0
+        assert np.allclose(f2[f.idx], expected, rtol=0, atol=1e-9 * np.abs(expected).max())
+        # vertical forces: no horizontal force and no moment about the vertical (yaw)
+        assert np.abs(f2[f.idle]).max() < 1e-9 * np.abs(expected).max()
+
+
+# ---------------------------------------------------------------- simulation
+def oil_drift(vehicle, resp) -> np.ndarray:
+    """max |stored oil - initial| per circuit / circuit volume (oil + gas at the mean pressure),
+    as tests/test_invariants.py."""
+    net = vehicle.network
+    X, Z = resp.info["states"], resp.info["z"]
+    m = np.array([net.stored_oil(x, z) for x, z in zip(X, Z)])
+    volume = (np.bincount(net.circuit_of_node, weights=net.V0, minlength=len(net.circuits))
+              + np.bincount(net.circuit_of_node[net.acc_idx], weights=net.acc_Vm,
+                            minlength=len(net.circuits)))
+    return np.abs(m - m[0]).max(axis=0) / volume
+
+
+UP, DOWN = SmoothStep(0.01, 0.1, 0.005), SmoothStep(-0.01, 0.1, 0.005)
+BUMP = HalfSineBump(0.02, 0.1, 0.1)
+ROADS = {
+    "none": {w: RoadInput() for w in WHEELS},
+    "bounce": {w: UP for w in WHEELS},
+    "roll": {"front_left": UP, "rear_left": UP, "front_right": DOWN, "rear_right": DOWN},
+    "front": {"front_left": BUMP, "front_right": BUMP, "rear_left": RoadInput(),
+              "rear_right": RoadInput()},
+}
+
+
+def run(case: str, cg_to_front=None, t_end: float = 1.0, law: str = "polytropic"):
+    """(car, response) of road case ``case`` (cached: each run takes 0.05-0.2 s)."""
+    return _run(case, cg_to_front, float(t_end), law)
+
+
+@functools.lru_cache(maxsize=None)
+def _run(case, cg_to_front, t_end, law):
+    params = P.load(overrides={"accumulator.law": law})
+    car = FullCar(params, cg_to_front=cg_to_front)
+    return car, simulate(params, ROADS[case], t_end, vehicle=car, progress=False)
+
+
+def _peak(resp, name) -> float:
+    return float(np.abs(resp[name]).max())
+
+
+def test_no_road_input_means_no_motion():
+    car, resp = run("none", 1.1, 0.5)
+    assert resp.t[-1] == pytest.approx(0.5)
+    assert np.abs(resp.info["q"]).max() < 1e-12 and np.abs(resp.info["qd"]).max() < 1e-12
+    for name in resp.names:
+        if name.startswith("p_"):
+            assert np.abs(resp[name] - 2e6).max() < 1e-3
+    assert resp.info["warnings"] == []
+
+
+def test_bounce_input_has_no_roll_and_pitches_only_off_centre():
+    _, sym = run("bounce")
+    _, off = run("bounce", 1.1)
+    for resp in (sym, off):
+        assert _peak(resp, "y_v") > 0.01 and _peak(resp, "theta") < 1e-10
+        assert np.abs(resp["y_fl"] - resp["y_fr"]).max() < 1e-12
+    assert _peak(sym, "phi") < 1e-10
+    # a != b: equal springs front and rear, so the step's force acts at mid-wheelbase,
+    # (b - a) / 2 behind the centre of mass: the body pitches
+    assert _peak(off, "phi") > 1e-4
+    assert sym.info["warnings"] == [] and off.info["warnings"] == []
+
+
+def test_roll_input_has_no_pitch_and_no_bounce():
+    _, lin = run("roll", None, 1.0, "linear")
+    _, lin_off = run("roll", 1.1, 1.0, "linear")
+    _, poly = run("roll")
+    for resp in (lin, lin_off, poly):
+        assert _peak(resp, "theta") > 0.01
+    for resp in (lin, lin_off):   # linear accumulators: roll alone, for any a
+        assert _peak(resp, "y_v") < 1e-10 and _peak(resp, "phi") < 1e-10
+    # the polytropic gas law makes the roll bounce (the half car's Fig. 4 effect), but with
+    # a = b front and rear stay alike: no pitch
+    assert _peak(poly, "y_v") > 1e-5 and _peak(poly, "phi") < 1e-10
+    assert np.abs(poly["y_fl"] - poly["y_rl"]).max() < 1e-12
+
+
+def test_front_bump_excites_pitch():
+    _, resp = run("front")
+    assert _peak(resp, "phi") > 1e-3 and _peak(resp, "y_v") > 1e-3
+    assert _peak(resp, "theta") < 1e-10
+    assert _peak(resp, "z_front_left") > 10 * _peak(resp, "z_rear_left") > 0
+
+
+@pytest.mark.parametrize("case, cg_to_front, law", [("none", 1.1, "polytropic"),
+                                                    ("bounce", 1.1, "polytropic"),
+                                                    ("roll", None, "polytropic"),
+                                                    ("roll", 1.1, "linear"),
+                                                    ("front", None, "polytropic")])
+def test_oil_is_conserved_in_each_of_the_four_circuits(case, cg_to_front, law):
+    car, resp = run(case, cg_to_front, 0.5 if case == "none" else 1.0, law)
+    drift = oil_drift(car, resp)
+    assert [c.name for c in car.network.circuits] == ["A_front", "B_front", "A_rear", "B_rear"]
+    assert len(drift) == 4 and drift.max() < 1e-13
+    if case != "none":   # and the oil did move: the gas volumes swing
+        swing = max(np.ptp(resp[n]) for n in resp.names if n.startswith("V_gas_"))
+        assert swing > 1e-7
