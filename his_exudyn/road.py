@@ -329,6 +329,32 @@ class RoadSum(RoadInput):
         return f"RoadSum({self.parts!r})"
 
 
+#: full-car cases: sign of the road input under (front_left, front_right, rear_left, rear_right)
+FULL_CAR_CASES = {"bounce": (1, 1, 1, 1), "roll": (1, -1, 1, -1), "pitch": (1, 1, -1, -1),
+                  "warp": (1, -1, -1, 1), "front": (1, 1, 0, 0), "none": (0, 0, 0, 0)}
+#: half-car cases: sign under (left, right)
+HALF_CAR_CASES = {"bounce": (1, 1), "roll": (1, -1), "none": (0, 0)}
+
+
+def case_signs(case: str, wheels) -> dict[str, int]:
+    """Sign of each wheel's input in ``case`` for a template's ``wheels`` (half car: left,
+    right; full car: front_left, front_right, rear_left, rear_right)."""
+    wheels = tuple(wheels)
+    table, what = ((FULL_CAR_CASES, "the full car") if len(wheels) == 4 else (HALF_CAR_CASES, "the half car"))
+    if len(wheels) not in (2, 4):
+        raise ParameterError(f"no road cases are defined for a vehicle with wheels {', '.join(wheels)}")
+    if case not in table:
+        raise ParameterError(f"case {case!r} is not defined for {what} (cases: {', '.join(table)})")
+    return dict(zip(wheels, table[case]))
+
+
+def vehicle_case_inputs(case: str, height: float, wheels, rise_time: float = 0.005,
+                        t0: float = 0.0) -> dict[str, RoadInput]:
+    """Smoothed steps of ``height`` [m] with the signs of ``case`` under each of ``wheels``."""
+    return {w: SmoothStep(s * height, t0, rise_time) if s else RoadInput()
+            for w, s in case_signs(case, wheels).items()}
+
+
 def case_inputs(case: str, height: float, rise_time: float = 0.005, t0: float = 0.0) -> dict[str, RoadInput]:
     """The paper's two cases: "bounce" (+h under both tyres) and "roll" (+h left, -h right)."""
     if case == "bounce":

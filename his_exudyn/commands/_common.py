@@ -16,3 +16,43 @@ def add_params_arguments(parser: argparse.ArgumentParser) -> None:
 def load_params(args):
     from ..params import load
     return load(args.params, args.overrides)
+
+
+VEHICLES = ("halfcar", "fullcar")
+
+
+def add_vehicle_arguments(parser: argparse.ArgumentParser) -> None:
+    """--vehicle and the full car's geometry (SI)."""
+    parser.add_argument("--vehicle", choices=VEHICLES, default="halfcar",
+                        help="halfcar (the paper's roll plane, default) or fullcar (bounce, roll "
+                        "and pitch: the parameter file's half car on each axle)")
+    parser.add_argument("--wheelbase", type=float, default=None, metavar="L",
+                        help="fullcar: wheelbase [m] (default 2.6)")
+    parser.add_argument("--cg-to-front", type=float, default=None, metavar="A",
+                        help="fullcar: centre of mass behind the front axle [m] (default L/2)")
+    parser.add_argument("--pitch-inertia", type=float, default=None, metavar="J",
+                        help="fullcar: pitch inertia [kg m^2] (default 2 M a b)")
+
+
+def vehicle_from_args(args, params):
+    """The template the command line asks for; full-car options with the half car are an
+    error (they would be silently ignored otherwise)."""
+    from ..errors import ParameterError
+    geometry = {"--wheelbase": args.wheelbase, "--cg-to-front": args.cg_to_front,
+                "--pitch-inertia": args.pitch_inertia}
+    if args.vehicle == "halfcar":
+        given = [k for k, v in geometry.items() if v is not None]
+        if given:
+            verb = "applies" if len(given) == 1 else "apply"
+            raise ParameterError(f"{', '.join(given)} {verb} only to --vehicle fullcar")
+        from ..vehicles import HalfCarRollPlane
+        return HalfCarRollPlane(params)
+    for flag, v in geometry.items():
+        if v is not None and not (isinstance(v, float) and v == v and abs(v) != float("inf") and v > 0):
+            unit = "kg m^2" if flag == "--pitch-inertia" else "m"
+            raise ParameterError(f"{flag} = {v!r} {unit} must be a positive finite number")
+    from ..vehicles import FullCar
+    kwargs = {"cg_to_front": args.cg_to_front, "pitch_inertia": args.pitch_inertia}
+    if args.wheelbase is not None:
+        kwargs["wheelbase"] = args.wheelbase
+    return FullCar(params, **kwargs)

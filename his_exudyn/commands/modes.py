@@ -35,6 +35,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="lumped eigen-analysis (default), transfer matrices, or both")
     parser.add_argument("--frf", metavar="FILE.png",
                         help="plot the frequency response to road input into FILE.png")
+    from ._common import add_vehicle_arguments
+    add_vehicle_arguments(parser)
 
 
 def _tmm_modes():
@@ -53,11 +55,14 @@ def run(args) -> int:
         raise HisError(f"--export {args.export}: expected a file name ending in .npz")
     if args.frf and Path(args.frf).suffix.lower() not in _IMAGE_SUFFIXES:
         raise HisError(f"--frf {args.frf}: expected an image file name such as frf.png")
-    from ..analysis.modes import compute_modes, vehicle_from
+    from ..analysis.modes import compute_modes
     from ..params import load
+    from ._common import vehicle_from_args
 
     params = load(args.params, args.overrides)
-    vehicle = vehicle_from(params)
+    vehicle = vehicle_from_args(args, params)
+    if args.sensitivity and args.vehicle != "halfcar":
+        raise HisError("--sensitivity is available for --vehicle halfcar only")
     lumped = compute_modes(vehicle)
     tmm = _tmm_modes()(vehicle, lumped) if args.method in ("tmm", "both") else None
     primary = tmm if args.method == "tmm" else lumped

@@ -6,7 +6,7 @@ import math
 from pathlib import Path
 
 from ..errors import ParameterError
-from ._common import add_params_arguments, load_params
+from ._common import add_params_arguments, add_vehicle_arguments, load_params, vehicle_from_args
 
 #: the console program may skip the interpreter's teardown after ``run`` (see cli._exit_now):
 #: response.csv and response.png are written atomically and closed before ``run`` returns
@@ -14,8 +14,11 @@ FAST_EXIT = True
 
 
 def add_arguments(p):
-    p.add_argument("--case", choices=["bounce", "roll", "none"], default=None,
-                   help="the paper's inputs: bounce (+h both tyres) or roll (+h left, -h right)")
+    p.add_argument("--case", choices=["bounce", "roll", "pitch", "warp", "front", "none"],
+                   default=None,
+                   help="road input: bounce (+h every tyre) or roll (+h left, -h right), the "
+                   "paper's; fullcar also pitch (+h front, -h rear), warp (+h front left and "
+                   "rear right, -h the others), front (+h front tyres only)")
     p.add_argument("--height", type=float, default=0.05, metavar="H",
                    help="road input height h [m] (default 0.05)")
     p.add_argument("--input", choices=["step", "half-sine", "ramp"], default="step",
@@ -23,57 +26,76 @@ def add_arguments(p):
     p.add_argument("--duration", type=float, default=0.1, metavar="S",
                    help="duration [s] of a half-sine bump or ramp (default 0.1)")
     p.add_argument("--profile", metavar="CSV", default=None,
-                   help="tabulated road instead of --case: CSV with columns t,left,right (s, m)")
+                   help="tabulated road instead of --case: CSV with columns t,left,right (s, m); "
+                   "fullcar: t,front_left,front_right,rear_left,rear_right")
     p.add_argument("--t-end", type=float, default=None, metavar="T", help="simulated time [s]")
     add_params_arguments(p)
+    add_vehicle_arguments(p)
     p.add_argument("--out", metavar="DIR", required=True, help="output folder")
     p.add_argument("--no-plot", action="store_true", help="skip response.png")
     p.add_argument("--quiet", action="store_true", help="no progress line")
 
 
-def _road(args, params):
+def _road(args, params, wheels=("left", "right")):
     from .. import road as R
+    wheels = tuple(wheels)
     if args.profile:
         if args.case:
             raise ParameterError("give either --case or --profile, not both")
-        return R.read_profile_csv(args.profile), "profile"
+        return R.read_profile_csv(args.profile, wheels), "profile"
     case = args.case or "bounce"
     h = args.height
     if not math.isfinite(h):
         raise ParameterError(f"--height = {h!r} m must be a finite number")
+    signs = R.case_signs(case, wheels)   # names the cases of this vehicle if case is not one
     if args.input == "step":
-        return R.case_inputs(case, h, params["road"]["rise_time"]), case
-    sign = {"bounce": (1, 1), "roll": (1, -1), "none": (0, 0)}[case]
+        if wheels == ("left", "right"):
+            return R.case_inputs(case, h, params["road"]["rise_time"]), case
+        return R.vehicle_case_inputs(case, h, wheels, params["road"]["rise_time"]), case
     cls = R.HalfSineBump if args.input == "half-sine" else R.Ramp
-    return {w: cls(s * h, args.duration) for w, s in zip(("left", "right"), sign)}, case
+    return {w: cls(s * h, args.duration) for w, s in signs.items()}, case
 
 
 def run(args) -> int:
     from ..simulate import simulate
     params = load_params(args)
-    road, case = _road(args, params)
-    resp = simulate(params, road, args.t_end, progress=False if args.quiet else None,
+    vehicle = vehicle_from_args(args, params)
+    road, case = _road(args, params, vehicle.wheels)
+    resp = simulate(params, road, args.t_end, vehicle=vehicle,
+                    progress=False if args.quiet else None,
                     label=f"{case} {args.height:g} m" if case != "profile" else "profile")
     from ..fileio import ResultSet
     out = Path(args.out)
     # one transaction: the old run's files go, this run's appear, the manifest comes last
     info = {"command": "simulate", "case": case, "height_m": args.height,
-            "t_end_s": float(resp.t[-1]), "params": params.source, "overrides": list(args.overrides)}
+            "t_end_s": float(resp.t[-1]), "params": params.source, "overrides": list(args.overrides),
+            **_vehicle_info(args.vehicle, vehicle)}
     with ResultSet(out, expected=["response.csv", "response.png"], info=info) as rs:
         resp.to_csv(rs.path("response.csv"))
         if not args.no_plot:
             from ..report.plots import plot_response
             plot_response(resp, rs.path("response.png"),
-                          f"{case} input, h = {args.height:g} m" if case != "profile" else args.profile)
-    print(summary(resp, out, plotted=not args.no_plot))
+                          f"{case} input, h = {args.height:g} m" if case != "profile" else args.profile,
+                          dofs=vehicle.dof_names)
+    print(summary(resp, out, plotted=not args.no_plot, dofs=vehicle.dof_names))
     return 0
 
 
-def summary(resp, out: Path, plotted: bool = True) -> str:
+def _vehicle_info(name: str, vehicle) -> dict:
+    """The vehicle part of the manifest (the full car's geometry as used)."""
+    info = {"vehicle": name}
+    if name == "fullcar":
+        info.update({"wheelbase_m": vehicle.wheelbase, "cg_to_front_m": vehicle.a,
+                     "pitch_inertia_kg_m2": vehicle.Ip})
+    return info
+
+
+def summary(resp, out: Path, plotted: bool = True,
+            dofs=("y_wl", "y_wr", "y_v", "theta")) -> str:
     lines = [f"simulated {resp.t[-1]:g} s in {resp.info['compute_time_s']:.2f} s of compute "
              f"({resp.info['steps']} steps, {resp.info['newton_iterations']} Newton iterations)"]
     lines.append(f"{'channel':8s} {'peak':>12s} {'final':>12s}  unit")
-    for name in ("y_wl", "y_wr", "y_v", "theta"):
+    for name in dofs:
         x = resp[name]
         lines.append(f"{name:8s} {resp.peaks([name])[name]:12.5g} {x[-1]:12.5g}  {resp.units[name]}")
     for name in resp.names:

@@ -17,18 +17,24 @@ def pyplot():
     return plt
 
 
-def plot_response(resp, path: str | Path, title: str = "") -> Path:
-    """Displacements and roll like the paper's Fig. 3/4, plus chamber and accumulator pressures."""
+def plot_response(resp, path: str | Path, title: str = "",
+                  dofs=("y_wl", "y_wr", "y_v", "theta")) -> Path:
+    """Displacements and angles like the paper's Fig. 3/4 (the template's DOFs ``dofs``: m on
+    the left axis, rad on the right in degrees), plus chamber and accumulator pressures."""
     plt = pyplot()
     t = resp.t
     fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
     ax = axes[0]
-    for name, style in (("y_wl", "-"), ("y_wr", "--"), ("y_v", "-")):
-        ax.plot(t, resp[name] * 1e3, style, label=name)
+    lengths = [d for d in dofs if resp.units.get(d) == "m"]
+    angles = [d for d in dofs if resp.units.get(d) == "rad"]
+    for name in lengths:
+        # right-hand wheels dashed: mirror images of the left ones stay distinguishable
+        ax.plot(t, resp[name] * 1e3, "--" if name in ("y_wr", "y_fr", "y_rr") else "-", label=name)
     ax.set_ylabel("displacement [mm]")
     ax2 = ax.twinx()
-    ax2.plot(t, np.degrees(resp["theta"]), "k:", label="theta")
-    ax2.set_ylabel("roll theta [deg]")
+    for name, style in zip(angles, ("k:", "k-.", "k--")):
+        ax2.plot(t, np.degrees(resp[name]), style, label=name)
+    ax2.set_ylabel(("roll theta" if angles == ["theta"] else ", ".join(angles)) + " [deg]")
     lines = ax.get_lines() + ax2.get_lines()
     ax.legend(lines, [l.get_label() for l in lines], loc="best", fontsize=8)
     ax.set_title(title or "response from static equilibrium")
