@@ -13,7 +13,9 @@ Two kinds of user function couple them:
 * a zero-stiffness ``ObjectConnectorCartesianSpringDamper`` per strut whose
   ``springForceUserFunction`` returns the strut's pressure force ``G^T (p - p_ambient)``,
   a few multiply-adds on the ODE1 coordinates and the strut's own compression (the chamber
-  pressures follow from their oil content and the piston position).
+  pressures follow from their oil content and the piston position), plus, with seal
+  friction (``template.seal``), ``F_f`` of the connector's own velocity argument (the
+  compression rate); without friction the user function is the friction-free one.
 
 These run at every Newton residual (about 10^4 times per simulated second), so they avoid
 per-call numpy work on tiny arrays: about 11 us per residual for all five user functions of
@@ -205,19 +207,27 @@ def build_halfcar(template, mbs, road: dict[str, RoadInput]) -> ExudynVehicle:
         mbs.AddObject(ObjectConnectorCartesianSpringDamper(
             markerNumbers=[m_bc, m_wp], stiffness=[0.0, 0.0, 0.0], damping=[0.0, 0.0, 0.0],
             springForceUserFunction=_cartesian_strut(strut_force_function(handle, j),
-                                                     h_wheel - h_body)))
+                                                     h_wheel - h_body, template.seal)))
     return handle
 
 
-def _cartesian_strut(force, delta_ref: float):
+def _cartesian_strut(force, delta_ref: float, seal=None):
     """springForceUserFunction of a vertical strut between a body mount (marker 0) and a
     wheel (marker 1): the displacement is marker 1 minus marker 0, so its y component is the
-    strut compression plus the reference height difference ``delta_ref`` [m]."""
+    strut compression plus the reference height difference ``delta_ref`` [m], and the y
+    component of the velocity (marker 1 minus marker 0) the compression rate, which gives
+    the seal friction (:class:`~his_exudyn.vehicles.seal.SealFriction` or None)."""
 
-    def f(mbs_, t, itemNumber, displacement, velocity, stiffness, damping, offset):
-        return [0.0, float(force(displacement[1] - delta_ref)), 0.0]
+    if seal is None:
+        def f(mbs_, t, itemNumber, displacement, velocity, stiffness, damping, offset):
+            return [0.0, float(force(displacement[1] - delta_ref)), 0.0]
+        return f
+    friction = seal.scalar_function()
 
-    return f
+    def f_seal(mbs_, t, itemNumber, displacement, velocity, stiffness, damping, offset):
+        return [0.0, float(force(displacement[1] - delta_ref)) + friction(velocity[1]), 0.0]
+
+    return f_seal
 
 
 def _halfcar_kinematics(handle: ExudynVehicle, bc: float):
@@ -280,10 +290,14 @@ def build_quartercar(template, mbs, road: dict[str, RoadInput]) -> ExudynVehicle
                            np.zeros(0), np.zeros(0))
     add_fluid_network(mbs, template, handle)
     strut = strut_force_function(handle, 0)
-    # coordinate connector: u = wheel - body coordinate = the strut compression
+    # coordinate connector: u = wheel - body coordinate = the strut compression, v its rate
+    if template.seal is None:
+        user = lambda mbs_, t, i, u, v, k, d, o: strut(u)   # noqa: E731
+    else:
+        friction = template.seal.scalar_function()
+        user = lambda mbs_, t, i, u, v, k, d, o: strut(u) + friction(v)   # noqa: E731
     mbs.AddObject(ObjectConnectorCoordinateSpringDamper(
-        markerNumbers=[m_b, m_w], stiffness=0.0, damping=0.0,
-        springForceUserFunction=lambda mbs_, t, i, u, v, k, d, o: strut(u)))
+        markerNumbers=[m_b, m_w], stiffness=0.0, damping=0.0, springForceUserFunction=user))
     return handle
 
 

@@ -84,6 +84,15 @@ SCHEMA: dict[str, dict[str, Spec]] = {
                                 doc="chamber compliance follows the stroke (nonlinear)"),
         "travel_limit": _f("m", 0.09, doc="strut travel from equilibrium beyond which a run stops",
                            lo=1e-6, hi=10.0),
+        "seal_friction": _f("N", 0.0, "nonneg",
+                            doc="Coulomb seal friction F_c of each strut, smoothed as "
+                                "F_c tanh(zdot / seal_friction_velocity) (0: none)", hi=1e5),
+        "seal_friction_velocity": _f("m/s", 0.005,
+                                     doc="strut rate v_s over which the seal friction builds up "
+                                         "(tanh regularisation; near rest a damper F_c / v_s)",
+                                     lo=1e-6, hi=1.0),
+        "seal_viscous": _f("N s/m", 0.0, "nonneg", doc="viscous seal friction c_s of each strut",
+                           hi=1e8),
     },
     "accumulator": {
         "precharge_pressure": _f("Pa", doc="gas precharge pressure p_0 (absolute)", lo=1e3, hi=1e9),

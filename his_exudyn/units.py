@@ -20,6 +20,8 @@ _UNITS: dict[str, dict[str, float]] = {
     "s": {"s": 1.0, "ms": 1e-3, "min": 60.0},
     "Pa": {"Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9, "bar": 1e5, "mbar": 1e2,
            "psi": 6894.757293168},
+    "N": {"N": 1.0, "kN": 1e3},
+    "m/s": {"m/s": 1.0, "mm/s": 1e-3, "cm/s": 1e-2, "km/h": 1.0 / 3.6},
     "N/m": {"N/m": 1.0, "kN/m": 1e3, "N/mm": 1e3, "MN/m": 1e6},
     "N s/m": {"N s/m": 1.0, "Ns/m": 1.0, "N.s/m": 1.0, "kN s/m": 1e3, "kNs/m": 1e3},
     "Pa s": {"Pa s": 1.0, "Pa.s": 1.0, "N s/m^2": 1.0, "N.s/m^2": 1.0, "mPa s": 1e-3,

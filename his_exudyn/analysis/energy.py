@@ -18,12 +18,14 @@ Every stored term is a function of the state, measured from the static equilibri
 
 The flows of energy are integrated in time: ``input_work`` (tyre force times road velocity,
 preload included), ``dissipated_fluid`` (valves and pipe friction,
-:meth:`FluidNetwork.dissipated_power <his_exudyn.hydraulics.network.FluidNetwork.dissipated_power>`)
-and ``dissipated_tyre`` (c_t times the squared tyre deflection rate).
+:meth:`FluidNetwork.dissipated_power <his_exudyn.hydraulics.network.FluidNetwork.dissipated_power>`),
+``dissipated_tyre`` (c_t times the squared tyre deflection rate) and ``dissipated_seal``
+(strut seal friction, the sum over struts of F_f(zdot) zdot >= 0,
+:class:`~his_exudyn.vehicles.seal.SealFriction`; zero without friction).
 
 For the model's equations (chambers without volume coupling) the balance is an identity:
-d(stored)/dt = P_road - D_fluid - D_tyre exactly, so ``residual`` measures only the time
-integrator's error and the quadrature of the powers.  The quadrature matters: the output is
+d(stored)/dt = P_road - D_fluid - D_tyre - D_seal exactly, so ``residual`` measures only the
+time integrator's error and the quadrature of the powers.  The quadrature matters: the output is
 sampled every ``simulation.output_step`` (1 ms) while a 5 ms road rise and the wheel hop live
 on that scale, so the trapezoidal rule on the sampled powers (``method="trapezoid"``) is
 several times less accurate than the integrator.  ``method="hermite"`` (default) rebuilds the state between
@@ -67,6 +69,7 @@ class EnergyBalance:
     input_work: np.ndarray
     dissipated_fluid: np.ndarray
     dissipated_tyre: np.ndarray
+    dissipated_seal: np.ndarray  # strut seal friction (zeros without it)
     throughput: float           # integral of |road power| [J]: the scale of the residual
     method: str
     info: dict = field(default_factory=dict)
@@ -82,7 +85,7 @@ class EnergyBalance:
 
     @property
     def dissipated(self) -> np.ndarray:
-        return self.dissipated_fluid + self.dissipated_tyre
+        return self.dissipated_fluid + self.dissipated_tyre + self.dissipated_seal
 
     @property
     def residual(self) -> np.ndarray:
@@ -97,7 +100,7 @@ class EnergyBalance:
         """Final values [J] and the closure, for reports."""
         out = {name: float(getattr(self, name)[-1]) for name in
                ("kinetic", "potential", "gas", "oil", "pipe_kinetic", "input_work",
-                "dissipated_fluid", "dissipated_tyre", "residual")}
+                "dissipated_fluid", "dissipated_tyre", "dissipated_seal", "residual")}
         out["throughput"] = self.throughput
         out["closure"] = self.closure()
         return out
@@ -106,7 +109,8 @@ class EnergyBalance:
 # ---------------------------------------------------------------- template mechanics
 class _Mechanics:
     """What the balance needs from a vehicle template: spring deflections, wheel DOFs,
-    gravity weights.  Known templates: the roll-plane half-car and the quarter car."""
+    gravity weights, strut compression rates (for the seal friction).  Known templates: the
+    roll-plane half-car and the quarter car."""
 
     def __init__(self, vehicle):
         from ..vehicles import HalfCarRollPlane, QuarterCar
@@ -119,16 +123,28 @@ class _Mechanics:
             self.weights = g * np.array([vehicle.m, vehicle.m, vehicle.M, 0.0])
             self.deflection = lambda q: np.column_stack(
                 [q[:, 0] - q[:, 2] - b * np.sin(q[:, 3]), q[:, 1] - q[:, 2] + b * np.sin(q[:, 3])])
+            bc = vehicle.bc   # HalfCarRollPlane.strut_kinematics on rows
+            self.strut_rates = lambda q, qd: np.column_stack(
+                [qd[:, 0] - qd[:, 2] - bc * np.cos(q[:, 3]) * qd[:, 3],
+                 qd[:, 1] - qd[:, 2] + bc * np.cos(q[:, 3]) * qd[:, 3]])
         elif isinstance(vehicle, QuarterCar):
             self.wheel_dof = [0]
             self.weights = g * np.array([vehicle.m, vehicle.M])
             self.deflection = lambda q: (q[:, 0] - q[:, 1])[:, None]
+            self.strut_rates = lambda q, qd: (qd[:, 0] - qd[:, 1])[:, None]
         else:
             raise HisError(f"energy balance: vehicle template {type(vehicle).__name__} is not "
                            "supported (half-car and quarter car are)")
         self.ks, self.kt, self.ct = vehicle.ks, vehicle.kt, vehicle.ct
         self.Fs0 = np.asarray(vehicle.F_spring0, float)
         self.Ft0 = np.asarray(vehicle.F_tyre0, float)
+        self.seal = vehicle.seal
+
+    def seal_power(self, q, qd):
+        """Seal friction dissipation [W] per row: sum over struts of F_f(zdot) zdot."""
+        if self.seal is None:
+            return np.zeros(len(q))
+        return np.sum(self.seal.power(self.strut_rates(q, qd)), axis=1)
 
     def tyre_force(self, q, qd, r, rd):
         """Total tyre force on each wheel (upward) [N], elastic + damper, preload included."""
@@ -211,12 +227,14 @@ def stored_energies(vehicle, q, qd, X, r) -> dict[str, np.ndarray]:
 
 
 def power_flows(vehicle, q, qd, X, r, rd) -> dict[str, np.ndarray]:
-    """Powers [W] for rows of states: road input (tyre force x road rate), fluid and tyre
-    dissipation.  Keys: input, dissipated_fluid, dissipated_tyre."""
+    """Powers [W] for rows of states: road input (tyre force x road rate), fluid, tyre and
+    seal friction dissipation.  Keys: input, dissipated_fluid, dissipated_tyre,
+    dissipated_seal."""
     mech = _Mechanics(vehicle)
     q, qd, X, r, rd = (np.atleast_2d(np.asarray(a, float)) for a in (q, qd, X, r, rd))
-    P_in, D_f, D_t = _powers(mech, vehicle.network, q, qd, X, r, rd)
-    return {"input": P_in, "dissipated_fluid": D_f, "dissipated_tyre": D_t}
+    P_in, D_f, D_t, D_s = _powers(mech, vehicle.network, q, qd, X, r, rd)
+    return {"input": P_in, "dissipated_fluid": D_f, "dissipated_tyre": D_t,
+            "dissipated_seal": D_s}
 
 
 def _stored(mech, net, q, qd, X, Z, r):
@@ -234,7 +252,7 @@ def _powers(mech, net, q, qd, X, r, rd):
     Ft = mech.tyre_force(q, qd, r, rd)
     P_in = np.sum(Ft * rd, axis=-1)
     D_t = np.sum(mech.ct * (rd - qd[:, mech.wheel_dof]) ** 2, axis=-1)
-    return P_in, _dissipation(net, X), D_t
+    return P_in, _dissipation(net, X), D_t, mech.seal_power(q, qd)
 
 
 def energy_balance(resp, vehicle, road=None, method: str = "hermite") -> EnergyBalance:
@@ -270,13 +288,13 @@ def energy_balance(resp, vehicle, road=None, method: str = "hermite") -> EnergyB
     def powers(qs, qds, xs, rs, rds):
         return _powers(mech, net, qs, qds, xs, rs, rds)
 
-    P_in, D_f, D_t = powers(q, qd, X, r, rd)
+    P_in, D_f, D_t, D_s = powers(q, qd, X, r, rd)
     throughput_samples = np.abs(P_in)
     h = np.diff(t)
     if method == "trapezoid":
         def cumulate(p):
             return np.r_[0.0, np.cumsum(0.5 * h * (p[1:] + p[:-1]))]
-        W_in, W_f, W_t = cumulate(P_in), cumulate(D_f), cumulate(D_t)
+        W_in, W_f, W_t, W_s = cumulate(P_in), cumulate(D_f), cumulate(D_t), cumulate(D_s)
         throughput = float(cumulate(throughput_samples)[-1])
     else:
         # exact state derivatives at the samples from the model's own equations
@@ -295,14 +313,14 @@ def energy_balance(resp, vehicle, road=None, method: str = "hermite") -> EnergyB
         rg, rdg = _road_arrays(road, wheels, tg)
         n, k = tg.shape
         flat = lambda a: a.reshape(n * k, -1)   # noqa: E731  (local reshaping helper)
-        pin, df, dt_ = powers(flat(qg), flat(qdg), flat(Xg), flat(rg), flat(rdg))
+        pin, df, dt_, ds = powers(flat(qg), flat(qdg), flat(Xg), flat(rg), flat(rdg))
         wsum = lambda p: np.r_[0.0, np.cumsum(h * (p.reshape(n, k) @ _GL3_W))]  # noqa: E731
-        W_in, W_f, W_t = wsum(pin), wsum(df), wsum(dt_)
+        W_in, W_f, W_t, W_s = wsum(pin), wsum(df), wsum(dt_), wsum(ds)
         throughput = float(wsum(np.abs(pin))[-1])
     # energies from the state at t[0] (the equilibrium for a run from rest)
     def rel(a):
         return a - a[0]
     return EnergyBalance(t, *(rel(E[k]) for k in ("kinetic", "spring", "tyre", "gravity", "gas",
                                                    "oil", "pipe_kinetic")),
-                         W_in, W_f, W_t, throughput, method,
+                         W_in, W_f, W_t, W_s, throughput, method,
                          {"volume_coupling": bool(net.any_coupled)})

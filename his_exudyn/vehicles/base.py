@@ -28,6 +28,9 @@ class VehicleTemplate(ABC):
     #: named multibody motion patterns for mode classification:
     #: name -> (coefficients over dof_names, reference DOF for shape normalisation)
     mode_patterns: dict[str, tuple[dict[str, float], str]] = {}
+    #: strut seal friction (:class:`~his_exudyn.vehicles.seal.SealFriction`, the same law on
+    #: every strut) or None: no friction, and no extra work anywhere
+    seal = None
 
     @abstractmethod
     def mass_matrix(self) -> np.ndarray:
@@ -36,7 +39,9 @@ class VehicleTemplate(ABC):
     @abstractmethod
     def applied_forces(self, q, qd, r, rd, F) -> np.ndarray:
         """Generalised forces (gravity, springs, tyres, struts) for road r, rd [m, m/s] per
-        wheel and strut forces F [N] on the body; zero at the static equilibrium."""
+        wheel and strut pressure forces F [N] on the body; zero at the static equilibrium.
+        With seal friction the struts push the body with F + F_f(zdot)
+        (:meth:`strut_total_forces`)."""
 
     @abstractmethod
     def applied_forces_jacobian(self, q, qd, r, rd, F):
@@ -58,3 +63,29 @@ class VehicleTemplate(ABC):
     @property
     def n_dof(self) -> int:
         return len(self.dof_names)
+
+    # ------------------------------------------------------------ seal friction (shared)
+    def strut_total_forces(self, q, qd, F):
+        """Strut forces on the body [N]: the pressure forces F plus the seal friction
+        F_f(zdot) at the strut compression rates of (q, qd); F itself without friction.
+
+        Templates call it first in :meth:`applied_forces` and use the result wherever the
+        strut forces act (forces and lever arms)."""
+        if self.seal is None:
+            return F
+        _, zd = self.strut_kinematics(q, qd)
+        return np.asarray(F, float) + self.seal.force(zd)
+
+    def add_seal_jacobian(self, q, qd, Kq, Kqd, KF):
+        """(Kq, Kqd) with the seal friction's derivatives added (unchanged without friction).
+
+        The template's jacobian evaluated at the total strut forces (:meth:`strut_total_forces`)
+        already holds the geometric terms (lever arms turning with the body); the friction's
+        own dependence adds ``KF diag(dF_f/dzdot) dzdot/dq`` and ``... dzdot/dqd``.
+        """
+        if self.seal is None:
+            return Kq, Kqd
+        _, zd = self.strut_kinematics(q, qd)
+        _, Zdq, Zdqd = self.strut_kinematics_jacobian(q, qd)
+        KD = np.asarray(KF, float) * self.seal.derivative(zd)[None, :]
+        return Kq + KD @ Zdq, Kqd + KD @ Zdqd

@@ -41,6 +41,7 @@ from ..hydraulics import Circuit, FluidNetwork
 from ..params import Params
 from .base import VehicleTemplate
 from .halfcar import fluid_from_params, roll_resistant_circuit
+from .seal import SealFriction
 
 if TYPE_CHECKING:
     from ..exudyn_model import ExudynVehicle
@@ -65,6 +66,7 @@ class FullCar(VehicleTemplate):
 
     circuits: replaces the default four circuits ("A_front", "B_front", "A_rear", "B_rear":
     the half car's roll-resistant pair on each axle) by any netlists on the four struts.
+    Seal friction (``cylinder.seal_friction`` ...; default none) acts on all four struts.
     """
 
     dof_names = ["y_fl", "y_fr", "y_rl", "y_rr", "y_v", "theta", "phi"]
@@ -102,6 +104,7 @@ class FullCar(VehicleTemplate):
         self.bc = params["cylinder"]["mount_half_track"] or self.b
         self.ks, self.kt, self.ct, self.g = (v["spring_stiffness"], v["tyre_stiffness"],
                                              v["tyre_damping"], v["gravity"])
+        self.seal = SealFriction.from_params(params)
         # mount geometry per wheel/strut: lateral x (left +), longitudinal s (front +)
         self.s = np.array([a, a, -self.b_rear, -self.b_rear])
         self.xs = np.array([self.b, -self.b, self.b, -self.b])      # springs
@@ -154,6 +157,7 @@ class FullCar(VehicleTemplate):
 
     def applied_forces(self, q, qd, r, rd, F):
         q, qd, r, rd, F = (np.asarray(a, float) for a in (q, qd, r, rd, F))
+        F = self.strut_total_forces(q, qd, F)   # + seal friction, if any
         Fs, (_, hs_t, hs_p, *_) = self._spring_forces(q)
         _, hc_t, hc_p, *_ = self._heights(q, self.xc)
         Ft = self.F_tyre0 - self.kt * (q[:4] - r) - self.ct * (qd[:4] - rd)
@@ -166,6 +170,7 @@ class FullCar(VehicleTemplate):
 
     def applied_forces_jacobian(self, q, qd, r, rd, F):
         q, F = np.asarray(q, float), np.asarray(F, float)
+        F = self.strut_total_forces(q, qd, F)   # the lever-arm terms see the total force
         ks, kt, ct = self.ks, self.kt, self.ct
         Fs, (_, hs_t, hs_p, hs_tt, hs_tp, hs_pp) = self._spring_forces(q)
         _, hc_t, hc_p, hc_tt, hc_tp, hc_pp = self._heights(q, self.xc)
@@ -193,6 +198,7 @@ class FullCar(VehicleTemplate):
         Krd[:4] = ct * np.eye(4)
         # KF = d(forces)/d(strut forces on the body)
         KF = np.vstack((-np.eye(4), np.ones((1, 4)), hc_t[None, :], hc_p[None, :]))
+        Kq, Kqd = self.add_seal_jacobian(q, qd, Kq, Kqd, KF)
         return Kq, Kqd, Kr, Krd, KF
 
     def strut_kinematics(self, q, qd):
@@ -224,15 +230,22 @@ class FullCar(VehicleTemplate):
 _BODY_COORDS = (0, 5, 4)   # y_v, theta (psi2), phi (psi1)
 
 
-def _vertical_strut(force, delta_ref: float):
+def _vertical_strut(force, delta_ref: float, seal=None):
     """springForceUserFunction of a strut between a body mount (marker 0) and a wheel
     (marker 1), global x vertical: returns ``[F, 0, 0]`` from the strut compression
-    ``displacement[0] - delta_ref`` (the exudyn_model._cartesian_strut of this layout)."""
+    ``displacement[0] - delta_ref``, plus the seal friction of the compression rate
+    ``velocity[0]`` with ``seal`` (the exudyn_model._cartesian_strut of this layout)."""
 
-    def f(mbs_, t, itemNumber, displacement, velocity, stiffness, damping, offset):
-        return [float(force(displacement[0] - delta_ref)), 0.0, 0.0]
+    if seal is None:
+        def f(mbs_, t, itemNumber, displacement, velocity, stiffness, damping, offset):
+            return [float(force(displacement[0] - delta_ref)), 0.0, 0.0]
+        return f
+    friction = seal.scalar_function()
 
-    return f
+    def f_seal(mbs_, t, itemNumber, displacement, velocity, stiffness, damping, offset):
+        return [float(force(displacement[0] - delta_ref)) + friction(velocity[0]), 0.0, 0.0]
+
+    return f_seal
 
 
 def build_fullcar(template: FullCar, mbs, road: dict) -> ExudynVehicle:
@@ -308,7 +321,8 @@ def build_fullcar(template: FullCar, mbs, road: dict) -> ExudynVehicle:
     for m_bc, m_wp, j in struts:
         handle.strut_connectors.append(mbs.AddObject(ObjectConnectorCartesianSpringDamper(
             markerNumbers=[m_bc, m_wp], stiffness=[0.0, 0.0, 0.0], damping=[0.0, 0.0, 0.0],
-            springForceUserFunction=_vertical_strut(strut_force_function(handle, j), delta_ref))))
+            springForceUserFunction=_vertical_strut(strut_force_function(handle, j), delta_ref,
+                                                    template.seal))))
     return handle
 
 

@@ -21,6 +21,7 @@ import numpy as np
 from ..hydraulics import Accumulator, Chamber, Circuit, DamperValve, Fluid, FluidNetwork, Junction, Pipe
 from ..params import Params
 from .base import VehicleTemplate
+from .seal import SealFriction
 
 
 def roll_resistant_circuit(name: str, upper_strut: str, lower_strut: str, short_at: str,
@@ -60,7 +61,8 @@ class HalfCarRollPlane(VehicleTemplate):
     """The paper's 4-DOF roll-plane half-car with two cross-connected HIS circuits.
 
     Build from a parameter set (see models/zhang2007_halfcar.toml); ``circuits`` replaces the
-    default roll-resistant netlists by any others on struts "left"/"right".
+    default roll-resistant netlists by any others on struts "left"/"right".  Seal friction
+    (``cylinder.seal_friction`` ...; default none) acts on both struts (``self.seal``).
     """
 
     dof_names = ["y_wl", "y_wr", "y_v", "theta"]
@@ -82,6 +84,7 @@ class HalfCarRollPlane(VehicleTemplate):
         self.bc = params["cylinder"]["mount_half_track"] or self.b
         self.ks, self.kt, self.ct, self.g = (v["spring_stiffness"], v["tyre_stiffness"],
                                              v["tyre_damping"], v["gravity"])
+        self.seal = SealFriction.from_params(params)
         if circuits is None:
             side = params["layout"]["accumulator_side"]
             short = {"annulus": ("lower", "lower"), "left": ("upper", "lower"),
@@ -105,6 +108,7 @@ class HalfCarRollPlane(VehicleTemplate):
         return np.diag([self.m, self.m, self.M, self.I])
 
     def applied_forces(self, q, qd, r, rd, F):
+        F = self.strut_total_forces(q, qd, F)   # + seal friction, if any
         s, c = math.sin(q[3]), math.cos(q[3])
         ys_l, ys_r = q[2] + self.b * s, q[2] - self.b * s
         Fs_l = self.F_spring0[0] + self.ks * (q[0] - ys_l)
@@ -119,6 +123,7 @@ class HalfCarRollPlane(VehicleTemplate):
         ])
 
     def applied_forces_jacobian(self, q, qd, r, rd, F):
+        F = self.strut_total_forces(q, qd, F)   # the lever-arm term sees the total force
         s, c = math.sin(q[3]), math.cos(q[3])
         ks, kt, ct, b, bc = self.ks, self.kt, self.ct, self.b, self.bc
         Fs_l = self.F_spring0[0] + ks * (q[0] - q[2] - b * s)
@@ -141,6 +146,7 @@ class HalfCarRollPlane(VehicleTemplate):
         Krd = np.zeros((4, 2))
         Krd[0, 0] = Krd[1, 1] = ct
         KF = np.array([[-1.0, 0.0], [0.0, -1.0], [1.0, 1.0], [c * bc, -c * bc]])
+        Kq, Kqd = self.add_seal_jacobian(q, qd, Kq, Kqd, KF)
         return Kq, Kqd, Kr, Krd, KF
 
     def strut_kinematics(self, q, qd):

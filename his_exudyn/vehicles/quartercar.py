@@ -12,6 +12,7 @@ import numpy as np
 
 from ..hydraulics import Accumulator, Chamber, Circuit, DamperValve, Fluid, FluidNetwork
 from .base import VehicleTemplate
+from .seal import SealFriction
 
 
 def single_chamber_circuit(area: float, dead_length: float, resistance: float,
@@ -28,7 +29,8 @@ def single_chamber_circuit(area: float, dead_length: float, resistance: float,
 
 class QuarterCar(VehicleTemplate):
     """Body mass [kg], wheel mass [kg], spring and tyre stiffness [N/m], tyre damping [N s/m],
-    circuits on strut "strut", fluid, mean pressure and ambient pressure [Pa]."""
+    circuits on strut "strut", fluid, mean pressure and ambient pressure [Pa]; seal: the
+    strut's :class:`~his_exudyn.vehicles.seal.SealFriction` (default None: no friction)."""
 
     dof_names = ["y_w", "y_b"]
     dof_units = ["m", "m"]
@@ -39,8 +41,9 @@ class QuarterCar(VehicleTemplate):
     def __init__(self, body_mass: float, wheel_mass: float, spring_stiffness: float,
                  tyre_stiffness: float, circuits: list[Circuit], fluid: Fluid,
                  mean_pressure: float, tyre_damping: float = 0.0, gravity: float = 9.81,
-                 ambient_pressure: float = 0.0):
+                 ambient_pressure: float = 0.0, seal: SealFriction | None = None):
         self.M, self.m = body_mass, wheel_mass
+        self.seal = seal if seal is not None and seal.active else None
         self.ks, self.kt, self.ct, self.g = spring_stiffness, tyre_stiffness, tyre_damping, gravity
         self.network = FluidNetwork(circuits, self.struts, fluid, mean_pressure, ambient_pressure)
         self.F_strut0 = self.network.strut_forces(self.network.equilibrium_state())
@@ -51,6 +54,7 @@ class QuarterCar(VehicleTemplate):
         return np.diag([self.m, self.M])
 
     def applied_forces(self, q, qd, r, rd, F):
+        F = self.strut_total_forces(q, qd, F)   # + seal friction, if any
         Fs = self.F_spring0[0] + self.ks * (q[0] - q[1])
         Ft = self.F_tyre0[0] - self.kt * (q[0] - r[0]) - self.ct * (qd[0] - rd[0])
         return np.array([Ft - Fs - F[0] - self.m * self.g, Fs + F[0] - self.M * self.g])
@@ -62,6 +66,7 @@ class QuarterCar(VehicleTemplate):
         Kr = np.array([[kt], [0.0]])
         Krd = np.array([[ct], [0.0]])
         KF = np.array([[-1.0], [1.0]])
+        Kq, Kqd = self.add_seal_jacobian(q, qd, Kq, Kqd, KF)
         return Kq, Kqd, Kr, Krd, KF
 
     def strut_kinematics(self, q, qd):
