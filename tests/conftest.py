@@ -37,3 +37,59 @@ def scipy_reference(case: str, height: float, t_end: float, overrides: tuple = (
                     rtol=1e-10, atol=atol, t_eval=t_eval, max_step=2e-3)
     assert sol.status == 0
     return ss, sol
+
+
+def oil_drift(vehicle, resp) -> np.ndarray:
+    """max |stored oil - initial| per circuit / circuit volume (oil + gas at the mean pressure)."""
+    net = vehicle.network
+    X, Z = resp.info["states"], resp.info["z"]
+    m = np.array([net.stored_oil(x, z) for x, z in zip(X, Z)])
+    volume = (np.bincount(net.circuit_of_node, weights=net.V0, minlength=len(net.circuits))
+              + np.bincount(net.circuit_of_node[net.acc_idx], weights=net.acc_Vm,
+                            minlength=len(net.circuits)))
+    return np.abs(m - m[0]).max(axis=0) / volume
+
+
+def assert_matches_reference(resp, ss, sol, dofs, displacement_tol, pressure_tol, accumulator_tol):
+    """Displacements within ``displacement_tol`` of the reference's peak, node pressures within
+    ``pressure_tol`` (accumulators ``accumulator_tol``) of its largest excursion from the mean."""
+    for i, name in dofs:
+        peak = np.abs(sol.y[i]).max()
+        assert np.abs(resp[name] - sol.y[i]).max() < displacement_tol * peak, name
+    n, nn = ss.n, ss.net.n_nodes
+    P_ref = sol.y[2 * n:2 * n + nn]
+    swing = np.abs(P_ref - ss.net.mean_pressure).max()
+    for j, label in enumerate(ss.net.labels[:nn]):
+        tol = accumulator_tol if label.endswith("accumulator") else pressure_tol
+        assert np.abs(resp[label] - P_ref[j]).max() < tol * swing, label
+
+
+def energy_rate_at_random_state(vehicle, road, seed: int, rate=0.3, pressure=3e5):
+    """(dE/dt, power flows, X) at a random moving state of ``vehicle``'s state space: dE/dt of
+    the stored energies along the model's own vector field, by central differences with
+    Richardson extrapolation.  rate [m/s, rad/s] and pressure [Pa]: spreads of the state."""
+    from his_exudyn.analysis.energy import power_flows, stored_energies
+    from his_exudyn.analysis.statespace import CoupledStateSpace
+    rng = np.random.default_rng(seed)
+    ss = CoupledStateSpace(vehicle, road)
+    n, net = ss.n, vehicle.network
+    X = ss.equilibrium()
+    X[:n] = rng.normal(0.0, 0.01, n)
+    X[n:2 * n] = rng.normal(0.0, rate, n)
+    X[2 * n:2 * n + net.n_nodes] += rng.normal(0.0, pressure, net.n_nodes)
+    X[2 * n + net.n_nodes:] += rng.normal(0.0, 1e-4, net.n_elements)
+    t = 0.07
+    f = ss.rhs(t, X)
+
+    def E(s):
+        Xs = X + s * f
+        r, _ = ss.road_at(t + s)
+        return sum(v[0] for v in stored_energies(vehicle, Xs[:n], Xs[n:2 * n], Xs[2 * n:], r).values())
+
+    def central(h):
+        return (E(h) - E(-h)) / (2 * h)
+
+    h = 1e-6
+    dE = (4 * central(h / 2) - central(h)) / 3
+    r, rd = ss.road_at(t)
+    return dE, power_flows(vehicle, X[:n], X[n:2 * n], X[2 * n:], r, rd), X

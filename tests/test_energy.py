@@ -14,42 +14,19 @@ import numpy as np
 import pytest
 
 from his_exudyn import params as P
-from his_exudyn.analysis.energy import energy_balance, power_flows, stored_energies
-from his_exudyn.analysis.statespace import CoupledStateSpace
+from his_exudyn.analysis.energy import energy_balance
 from his_exudyn.hydraulics import Fluid
 from his_exudyn.road import HalfSineBump, SmoothStep
 from his_exudyn.simulate import simulate, simulate_case
 from his_exudyn.vehicles import HalfCarRollPlane, QuarterCar, single_chamber_circuit
 
+from conftest import energy_rate_at_random_state
 from test_invariants import long_run
 
 
 def _identity_error(vehicle, road, seed: int) -> float:
-    """|dE/dt - (P_road - D)| / (|P_road| + D) at a random state, dE/dt by central differences
-    along the model's vector field with Richardson extrapolation."""
-    rng = np.random.default_rng(seed)
-    ss = CoupledStateSpace(vehicle, road)
-    n, net = ss.n, vehicle.network
-    X = ss.equilibrium()
-    X[:n] = rng.normal(0.0, 0.01, n)
-    X[n:2 * n] = rng.normal(0.0, 0.3, n)
-    X[2 * n:2 * n + net.n_nodes] += rng.normal(0.0, 3e5, net.n_nodes)
-    X[2 * n + net.n_nodes:] += rng.normal(0.0, 1e-4, net.n_elements)
-    t = 0.07
-    f = ss.rhs(t, X)
-
-    def E(s):
-        Xs = X + s * f
-        r, _ = ss.road_at(t + s)
-        return sum(v[0] for v in stored_energies(vehicle, Xs[:n], Xs[n:2 * n], Xs[2 * n:], r).values())
-
-    def central(h):
-        return (E(h) - E(-h)) / (2 * h)
-
-    h = 1e-6
-    dE = (4 * central(h / 2) - central(h)) / 3
-    r, rd = ss.road_at(t)
-    pf = power_flows(vehicle, X[:n], X[n:2 * n], X[2 * n:], r, rd)
+    """|dE/dt - (P_road - D)| / (|P_road| + D) at a random state (conftest)."""
+    dE, pf, _ = energy_rate_at_random_state(vehicle, road, seed)
     balance = pf["input"][0] - pf["dissipated_fluid"][0] - pf["dissipated_tyre"][0]
     scale = abs(pf["input"][0]) + pf["dissipated_fluid"][0] + pf["dissipated_tyre"][0]
     return abs(dE - balance) / scale

@@ -33,6 +33,8 @@ from his_exudyn.road import HalfSineBump, RoadInput, SmoothStep
 from his_exudyn.simulate import simulate
 from his_exudyn.vehicles import FullCar, HalfCarRollPlane
 
+from conftest import oil_drift
+
 WHEELS = ["front_left", "front_right", "rear_left", "rear_right"]
 HALF = ["bounce", "roll", "hop1", "hop2"]
 EIG_TOL = 1e-9
@@ -246,18 +248,6 @@ def test_exudyn_forces_match_the_template_at_large_angles():
 
 
 # ---------------------------------------------------------------- simulation
-def oil_drift(vehicle, resp) -> np.ndarray:
-    """max |stored oil - initial| per circuit / circuit volume (oil + gas at the mean pressure),
-    as tests/test_invariants.py."""
-    net = vehicle.network
-    X, Z = resp.info["states"], resp.info["z"]
-    m = np.array([net.stored_oil(x, z) for x, z in zip(X, Z)])
-    volume = (np.bincount(net.circuit_of_node, weights=net.V0, minlength=len(net.circuits))
-              + np.bincount(net.circuit_of_node[net.acc_idx], weights=net.acc_Vm,
-                            minlength=len(net.circuits)))
-    return np.abs(m - m[0]).max(axis=0) / volume
-
-
 UP, DOWN = SmoothStep(0.01, 0.1, 0.005), SmoothStep(-0.01, 0.1, 0.005)
 BUMP = HalfSineBump(0.02, 0.1, 0.1)
 ROADS = {

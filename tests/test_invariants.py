@@ -27,6 +27,8 @@ from his_exudyn.road import HalfSineBump, RoadSum, SmoothStep
 from his_exudyn.simulate import simulate
 from his_exudyn.vehicles import HalfCarRollPlane
 
+from conftest import oil_drift
+
 T_END = 10.0
 
 
@@ -57,17 +59,6 @@ def _run(overrides: tuple = (), bounce_only: bool = False):
 def long_run(overrides: tuple = ()):
     """(params, vehicle, road, response) of the 10 s repeated-bump run (cached: ~1.5 s)."""
     return _run(overrides)
-
-
-def oil_drift(vehicle, resp) -> np.ndarray:
-    """max |stored oil - initial| per circuit / circuit volume (oil + gas at the mean pressure)."""
-    net = vehicle.network
-    X, Z = resp.info["states"], resp.info["z"]
-    m = np.array([net.stored_oil(x, z) for x, z in zip(X, Z)])
-    volume = (np.bincount(net.circuit_of_node, weights=net.V0, minlength=len(net.circuits))
-              + np.bincount(net.circuit_of_node[net.acc_idx], weights=net.acc_Vm,
-                            minlength=len(net.circuits)))
-    return np.abs(m - m[0]).max(axis=0) / volume
 
 
 def test_the_long_run_is_excited_and_stays_valid():

@@ -33,7 +33,7 @@ import numpy as np
 import pytest
 
 from his_exudyn import params as P
-from his_exudyn.analysis.energy import energy_balance, power_flows, stored_energies
+from his_exudyn.analysis.energy import energy_balance
 from his_exudyn.analysis.linearize import linearize, relative_difference
 from his_exudyn.analysis.statespace import CoupledStateSpace
 from his_exudyn.errors import ParameterError
@@ -43,6 +43,7 @@ from his_exudyn.simulate import simulate
 from his_exudyn.vehicles import FullCar, HalfCarRollPlane, QuarterCar, single_chamber_circuit
 from his_exudyn.vehicles.seal import SealFriction
 
+from conftest import assert_matches_reference, energy_rate_at_random_state
 from test_invariants import long_run
 
 FC = 200.0                      # N: Coulomb level of the tests (v_s default 5 mm/s)
@@ -180,15 +181,9 @@ def test_simulation_with_friction_agrees_with_a_tight_radau_reference():
     resp = simulate(p, road, 1.0, progress=False)
     ss, sol = _radau_with_friction(p, road, 1.0)
     assert np.allclose(resp.t, sol.t, atol=1e-9)
-    for i, name in ((3, "theta"), (0, "y_wl"), (1, "y_wr")):
-        peak = np.abs(sol.y[i]).max()
-        assert np.abs(resp[name] - sol.y[i]).max() < DISPLACEMENT_TOL * peak, name  # ~2.4e-5
-    n, nn = ss.n, ss.net.n_nodes
-    P_ref = sol.y[2 * n:2 * n + nn]
-    swing = np.abs(P_ref - ss.net.mean_pressure).max()
-    for j, label in enumerate(ss.net.labels[:nn]):
-        tol = ACCUMULATOR_TOL if label.endswith("accumulator") else PRESSURE_TOL
-        assert np.abs(resp[label] - P_ref[j]).max() < tol * swing, label
+    # measured: roll 2.2e-5, wheels 2.4e-5 of the peak; pressures 7.4e-3 of the swing
+    assert_matches_reference(resp, ss, sol, ((3, "theta"), (0, "y_wl"), (1, "y_wr")),
+                             DISPLACEMENT_TOL, PRESSURE_TOL, ACCUMULATOR_TOL)
     # the friction is resolved, not lost in the tolerance: without it the roll is 1.5e-2 off
     bare = simulate(P.default(), road, 1.0, progress=False)
     assert np.abs(bare["theta"] - sol.y[3]).max() > 5 * DISPLACEMENT_TOL * np.abs(sol.y[3]).max()
@@ -286,31 +281,10 @@ def test_linearised_friction_is_a_viscous_damper_on_both_paths():
 # ---------------------------------------------------------------- 4: energy
 def _identity_error(vehicle, road, seed):
     """|dE/dt - (P_road - D)| / (|P_road| + D) at a random moving state (as in test_energy,
-    with the seal's dissipation)."""
-    rng = np.random.default_rng(seed)
-    ss = CoupledStateSpace(vehicle, road)
-    n, net = ss.n, vehicle.network
-    X = ss.equilibrium()
-    X[:n] = rng.normal(0.0, 0.01, n)
-    X[n:2 * n] = rng.normal(0.0, 0.01, n)          # strut rates ~ v_s: the tanh's knee
-    X[2 * n:2 * n + net.n_nodes] += rng.normal(0.0, 3e4, net.n_nodes)   # valves: ~the seal
-    X[2 * n + net.n_nodes:] += rng.normal(0.0, 1e-4, net.n_elements)
-    t = 0.07
-    f = ss.rhs(t, X)
-
-    def E(s):
-        Xs = X + s * f
-        r, _ = ss.road_at(t + s)
-        parts = stored_energies(vehicle, Xs[:n], Xs[n:2 * n], Xs[2 * n:], r)
-        return sum(v[0] for v in parts.values())
-
-    def central(h):
-        return (E(h) - E(-h)) / (2 * h)
-
-    h = 1e-6
-    dE = (4 * central(h / 2) - central(h)) / 3
-    r, rd = ss.road_at(t)
-    pf = power_flows(vehicle, X[:n], X[n:2 * n], X[2 * n:], r, rd)
+    with the seal's dissipation): strut rates ~ v_s (the tanh's knee), pressures such that
+    the valves dissipate about what the seal does."""
+    dE, pf, X = energy_rate_at_random_state(vehicle, road, seed, rate=0.01, pressure=3e4)
+    n = vehicle.n_dof
     D = pf["dissipated_fluid"][0] + pf["dissipated_tyre"][0] + pf["dissipated_seal"][0]
     _, zd = vehicle.strut_kinematics(X[:n], X[n:2 * n])
     seal = vehicle.seal

@@ -14,7 +14,7 @@ from his_exudyn import params as P
 from his_exudyn.hydraulics.fast import ScaledContentRHS
 from his_exudyn.vehicles import HalfCarRollPlane
 
-from conftest import cached_case, scipy_reference
+from conftest import assert_matches_reference, cached_case, scipy_reference
 
 #: stated accuracy of the default configuration, relative to the reference's peak
 DISPLACEMENT_TOL = 1e-3   # roll and wheel travel (the 0.1 %)
@@ -28,19 +28,12 @@ def test_default_configuration_is_within_the_stated_accuracy_of_a_tight_referenc
     resp = cached_case(case, 0.05, 2.0)
     ss, sol = scipy_reference(case, 0.05, 2.0)
     assert np.allclose(resp.t, sol.t, atol=1e-9)
-    for i, name in ((3, "theta"), (0, "y_wl"), (1, "y_wr")):
-        ref = sol.y[i]
-        peak = np.abs(ref).max()
-        if name == "theta" and case == "bounce":
-            assert np.abs(resp[name]).max() < 1e-10   # not excited
-            continue
-        assert np.abs(resp[name] - ref).max() < DISPLACEMENT_TOL * peak, name
-    n, nn = ss.n, ss.net.n_nodes
-    P_ref = sol.y[2 * n:2 * n + nn]
-    swing = np.abs(P_ref - ss.net.mean_pressure).max()
-    for j, label in enumerate(ss.net.labels[:nn]):
-        tol = ACCUMULATOR_TOL if label.endswith("accumulator") else PRESSURE_TOL
-        assert np.abs(resp[label] - P_ref[j]).max() < tol * swing, label
+    dofs = ((0, "y_wl"), (1, "y_wr"))
+    if case == "bounce":
+        assert np.abs(resp["theta"]).max() < 1e-10   # not excited
+    else:
+        dofs += ((3, "theta"),)
+    assert_matches_reference(resp, ss, sol, dofs, DISPLACEMENT_TOL, PRESSURE_TOL, ACCUMULATOR_TOL)
 
 
 @pytest.mark.parametrize("case", ["roll", "bounce"])
