@@ -332,3 +332,28 @@ def test_oil_is_conserved_in_each_of_the_four_circuits(case, cg_to_front, law):
     if case != "none":   # and the oil did move: the gas volumes swing
         swing = max(np.ptp(resp[n]) for n in resp.names if n.startswith("V_gas_"))
         assert swing > 1e-7
+
+
+# ---------------------------------------------------------------- energy
+def test_energy_identity_and_balance_of_the_full_car():
+    """The stored energies are an exact energy function of the template (with seal friction),
+    and over a drive-over of two offset bumps the Exudyn run's balance closes (the 3-D body's
+    kinetic energy differs from the template's constant mass matrix only at second order in
+    the angles, 4e-3 / 6e-3 rad here)."""
+    from his_exudyn.analysis.energy import energy_balance
+
+    from conftest import energy_rate_at_random_state
+    car = FullCar(P.load(overrides={"cylinder.seal_friction": 100.0}), cg_to_front=1.1)
+    road = {"front_left": HalfSineBump(0.03, 0.2), "front_right": HalfSineBump(-0.01, 0.2),
+            "rear_left": HalfSineBump(0.01, 0.2, 0.3), "rear_right": RoadInput()}
+    for seed in range(2):
+        dE, pf, _ = energy_rate_at_random_state(car, road, seed)
+        D = pf["dissipated_fluid"][0] + pf["dissipated_tyre"][0] + pf["dissipated_seal"][0]
+        assert abs(dE - (pf["input"][0] - D)) / (abs(pf["input"][0]) + D) < 1e-8   # 6e-11
+    car = FullCar(P.default(), cg_to_front=1.1)
+    road = {"front_left": HalfSineBump(0.02, 0.3, 0.2), "front_right": HalfSineBump(0.01, 0.3, 0.2),
+            "rear_left": HalfSineBump(0.02, 0.3, 0.5), "rear_right": HalfSineBump(0.01, 0.3, 0.5)}
+    resp = simulate(P.default(), road, 3.0, vehicle=car, progress=False)
+    eb = energy_balance(resp, car, road)
+    assert eb.throughput > 100.0
+    assert eb.closure() < 3e-5, eb.summary()         # measured 4.1e-6 of 476 J

@@ -110,10 +110,10 @@ class EnergyBalance:
 class _Mechanics:
     """What the balance needs from a vehicle template: spring deflections, wheel DOFs,
     gravity weights, strut compression rates (for the seal friction).  Known templates: the
-    roll-plane half-car and the quarter car."""
+    roll-plane half-car, the full car and the quarter car."""
 
     def __init__(self, vehicle):
-        from ..vehicles import HalfCarRollPlane, QuarterCar
+        from ..vehicles import FullCar, HalfCarRollPlane, QuarterCar
         self.vehicle = vehicle
         self.M = np.asarray(vehicle.mass_matrix(), float)
         g = vehicle.g
@@ -127,6 +127,22 @@ class _Mechanics:
             self.strut_rates = lambda q, qd: np.column_stack(
                 [qd[:, 0] - qd[:, 2] - bc * np.cos(q[:, 3]) * qd[:, 3],
                  qd[:, 1] - qd[:, 2] + bc * np.cos(q[:, 3]) * qd[:, 3]])
+        elif isinstance(vehicle, FullCar):
+            self.wheel_dof = [0, 1, 2, 3]
+            self.weights = g * np.array([vehicle.m] * 4 + [vehicle.M, 0.0, 0.0])
+            xs, xc, s = (np.asarray(a, float)[None, :] for a in (vehicle.xs, vehicle.xc, vehicle.s))
+
+            def deflection(q):   # FullCar._heights on rows: wheel minus spring mount
+                st, sp, cp = np.sin(q[:, 5:6]), np.sin(q[:, 6:7]), np.cos(q[:, 6:7])
+                return q[:, :4] - (q[:, 4:5] + cp * st * xs + sp * s)
+
+            def strut_rates(q, qd):   # FullCar.strut_kinematics' rates on rows
+                st, ct = np.sin(q[:, 5:6]), np.cos(q[:, 5:6])
+                sp, cp = np.sin(q[:, 6:7]), np.cos(q[:, 6:7])
+                h_t, h_p = cp * ct * xc, -sp * st * xc + cp * s
+                return qd[:, :4] - qd[:, 4:5] - h_t * qd[:, 5:6] - h_p * qd[:, 6:7]
+
+            self.deflection, self.strut_rates = deflection, strut_rates
         elif isinstance(vehicle, QuarterCar):
             self.wheel_dof = [0]
             self.weights = g * np.array([vehicle.m, vehicle.M])
@@ -134,7 +150,7 @@ class _Mechanics:
             self.strut_rates = lambda q, qd: (qd[:, 0] - qd[:, 1])[:, None]
         else:
             raise HisError(f"energy balance: vehicle template {type(vehicle).__name__} is not "
-                           "supported (half-car and quarter car are)")
+                           "supported (the half car, the full car and the quarter car are)")
         self.ks, self.kt, self.ct = vehicle.ks, vehicle.kt, vehicle.ct
         self.Fs0 = np.asarray(vehicle.F_spring0, float)
         self.Ft0 = np.asarray(vehicle.F_tyre0, float)
