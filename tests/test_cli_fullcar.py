@@ -105,3 +105,25 @@ def test_case_signs_cover_every_wheel():
     assert [round(road[w].value(1.0), 12) for w in WHEELS] == [0.01, -0.01, -0.01, 0.01]
     with pytest.raises(Exception, match="cases: bounce, roll, pitch, warp, front, none"):
         case_signs("heave", WHEELS)
+
+
+def test_identify_a_simulated_pitch_decay_of_the_full_car(capsys):
+    """The full car's pitch and bounce identified from a 2 mm pitch step, named after the
+    full car's own eigen-analysis (MAC >= 0.9) and equal to it within 0.1 % (measured
+    0.004 % and 0.003 %)."""
+    from his_exudyn import params as P
+    from his_exudyn.analysis.modes import compute_modes
+    from his_exudyn.vehicles import FullCar
+    assert main(["identify", "--vehicle", "fullcar", "--cg-to-front", "1.1", "--case", "pitch",
+                 "--height", "0.002", "--order", "16", "--json"]) == 0
+    captured = capsys.readouterr()
+    found = {m["name"]: complex(*m["eigenvalue"]) for m in json.loads(captured.out)["modes"]
+             if m.get("name")}
+    eigen = compute_modes(FullCar(P.default(), cg_to_front=1.1))
+    for name in ("pitch", "bounce"):
+        ref = eigen.mode(name).eigenvalue
+        lam = found[name]
+        lam = lam if lam.imag * ref.imag > 0 else lam.conjugate()
+        assert abs(lam - ref) / abs(ref) < 1e-3, name
+    assert main(["identify", "--csv", "whatever.csv", "--vehicle", "fullcar"]) == 2
+    assert capsys.readouterr().err.startswith("error: --vehicle only applies with --case")

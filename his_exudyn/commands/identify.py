@@ -18,14 +18,17 @@ from ..errors import HisError
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     src = parser.add_argument_group("record (exactly one)")
     src.add_argument("--csv", metavar="FILE", help="CSV record: header t,<channels>; t in s")
-    src.add_argument("--case", choices=("bounce", "roll"),
-                     help="simulate this step-bump case first, then identify")
+    src.add_argument("--case", choices=("bounce", "roll", "pitch", "warp", "front"),
+                     help="simulate this step-bump case first, then identify (pitch, warp, "
+                     "front: --vehicle fullcar)")
     sim = parser.add_argument_group("simulation (with --case)")
     sim.add_argument("--height", type=float, metavar="H",
                      help="bump height [m] (default 0.05, the paper's)")
     sim.add_argument("--params", metavar="F", help="parameter file (TOML; default: the paper's)")
     sim.add_argument("--set", action="append", default=[], metavar="K=V", dest="overrides",
                      help="override a parameter, e.g. --set fluid.density=900 (repeatable)")
+    from ._common import add_vehicle_arguments
+    add_vehicle_arguments(sim)
     ident = parser.add_argument_group("identification")
     ident.add_argument("--method", choices=("svm", "era"), default="svm",
                        help="state variable method (default) or eigensystem realization")
@@ -66,7 +69,12 @@ def _record(args):
     if args.csv is not None:
         extra = [f for f, given in (("--height", args.height is not None),
                                     ("--params", args.params is not None),
-                                    ("--set", bool(args.overrides))) if given]
+                                    ("--set", bool(args.overrides)),
+                                    ("--vehicle", args.vehicle != "halfcar"),
+                                    ("--wheelbase", args.wheelbase is not None),
+                                    ("--cg-to-front", args.cg_to_front is not None),
+                                    ("--pitch-inertia", args.pitch_inertia is not None))
+                 if given]
         if extra:
             raise HisError(f"{extra[0]} only applies with --case")
         return Record.from_csv(args.csv, channels)
@@ -85,10 +93,21 @@ def _record(args):
         raise missing from None
     from .. import params as params_mod
 
+    from ..road import case_signs, vehicle_case_inputs
+    from ._common import vehicle_from_args
+
     params = params_mod.load(args.params, args.overrides)
     height = 0.05 if args.height is None else args.height
     t_end = 3.0 if args.t_end is None else args.t_end
-    rec = simulate_case(args.case, height, t_end, params).record()
+    vehicle = args.model = vehicle_from_args(args, params)
+    case_signs(args.case, vehicle.wheels)   # names this vehicle's cases if it has no such case
+    if args.vehicle == "halfcar":
+        rec = simulate_case(args.case, height, t_end, params).record()
+    else:
+        from ..simulate import simulate
+        road = vehicle_case_inputs(args.case, height, vehicle.wheels, params["road"]["rise_time"])
+        rec = simulate(params, road, t_end, vehicle=vehicle,
+                       label=f"{args.case} {height:g} m").record(vehicle.dof_names)
     if args.t_start is None:
         # identify the free decay: from the end of the road step (it starts at t = 0)
         try:
@@ -139,10 +158,9 @@ def run(args) -> int:
 def _name_from_model(result, args):
     """Name the identified modes after the simulated model's own eigen-analysis (MAC >= 0.9
     on the identified channels and the nearest pole); unmatched modes stay unnamed."""
-    from .. import params as params_mod
     from ..analysis.modes import compute_modes
     from ..identification.mac import name_modes
-    eigen = compute_modes(params_mod.load(args.params, args.overrides))
+    eigen = compute_modes(args.model)   # the template that was simulated
     named = name_modes(result, eigen.modes, list(result.channels), min_mac=0.9)
     names = [m.name for m in named.modes if m.name]
     return named, ("modes named after the model's eigen-analysis (MAC >= 0.9): "
