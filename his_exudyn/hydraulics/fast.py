@@ -19,7 +19,7 @@ compressions ``z`` directly, the hydraulic stiffness, instead of through integra
 For the defaults (linear valves, constant bulk modulus, no volume coupling: the paper's model)
 everything but the accumulator gas law is linear and folded into one matrix::
 
-    p_s = xi_p + Hz z  (+ accumulator correction),   dxi/dt = W [p_s, Q_s] + n0
+    p_s = xi_p + Hz z  (+ accumulator correction),   dxi/dt = W [p_s, Q_s]
 
 with ``p_s`` the pressure deviations in MPa: one dot product per call (~2 us) plus a scalar
 Newton inversion ``m(p) -> p`` per polytropic accumulator, started from its previous solution.
@@ -108,12 +108,7 @@ class _AccumulatorInverse:
             state[0], state[1], state[2] = P, dm, C
             return P
 
-        inverse.content = content
         return inverse
-
-    def compliance(self, P: float) -> float:
-        """dm/dp [m^3/Pa] at p_m + P."""
-        return self.function.content(P)[1]
 
 
 class ScaledContentRHS:
@@ -149,9 +144,9 @@ class ScaledContentRHS:
             #: d p_s / dz: linear nodes (chambers) only; accumulators are on no strut
             self.Hz = net.G / (self.Cm * self.scale[:nn])[:, None]
             self.Bz = self.W[:, :nn] @ self.Hz
-            self._WB = np.hstack([self.W, self.Bz])   # one dot product with [xi, z] per call
-            self._n0 = (L @ self.x0) / self.cscale
-            self._has_n0 = bool(np.any(self._n0 != 0.0))
+            # one dot product with [xi, z] per call (no constant term: the coordinates are
+            # about the equilibrium, where every node is at the mean pressure and nothing flows)
+            self._WB = np.hstack([self.W, self.Bz])
             self._acc_k = [k for k in range(len(net.acc_idx)) if not net.acc_linear[k]]
         self._own_inverses = None
         #: ``function(xi, z)``: the same as calling the object, one call level less
@@ -192,17 +187,13 @@ class ScaledContentRHS:
 
             return general
         dot, array = self._WB.dot, np.array
-        n0 = self._n0 if self._has_n0 else None
         acc = [(i, c, inv.function, 1.0 / self.scale[i]) for i, c, inv in self._inverses()]
 
         def folded(xi, z):
             v = [*xi, *z]
             for i, c, inv, s_inv in acc:   # an accumulator column takes the node's p_s
                 v[i] = inv(c * v[i]) * s_inv
-            r = dot(array(v, float))
-            if n0 is not None:
-                r += n0
-            return r
+            return dot(array(v, float))
 
         return folded
 
