@@ -357,3 +357,31 @@ def test_energy_identity_and_balance_of_the_full_car():
     eb = energy_balance(resp, car, road)
     assert eb.throughput > 100.0
     assert eb.closure() < 3e-5, eb.summary()         # measured 4.1e-6 of 476 J
+
+
+def test_exudyn_full_car_agrees_with_a_radau_integration_of_the_template():
+    """Two independent implementations of the full car: Exudyn's 3-D rigid body with marker
+    connectors and the template's equations (constant mass matrix) in scipy Radau; a drive-over
+    of offset bumps and a step.  Measured: every DOF within 5.2e-5 of its peak, pressures
+    within 1.0e-3 of the swing (the 3-D body's gyroscopic terms are of second order in the
+    angles, 0.015 / 0.006 rad here)."""
+    from scipy.integrate import solve_ivp
+
+    from his_exudyn.analysis.statespace import CoupledStateSpace
+    p = P.default()
+    car = FullCar(p, cg_to_front=1.1)
+    road = {"front_left": HalfSineBump(0.03, 0.2, 0.1), "front_right": HalfSineBump(0.01, 0.2, 0.1),
+            "rear_left": HalfSineBump(0.03, 0.2, 0.4), "rear_right": SmoothStep(-0.01, 0.5, 0.005)}
+    resp = simulate(p, road, 1.5, vehicle=car, progress=False)
+    ss = CoupledStateSpace(car, road)
+    atol = np.r_[np.full(2 * ss.n, 1e-11), ss.net.scale * 1e-11]
+    sol = solve_ivp(ss.rhs, (0.0, 1.5), ss.equilibrium(), method="Radau", jac=ss.jacobian,
+                    rtol=1e-8, atol=atol, t_eval=resp.t, max_step=2e-3)
+    assert sol.status == 0
+    for i, name in enumerate(car.dof_names):
+        assert np.abs(resp[name] - sol.y[i]).max() < 2e-4 * np.abs(sol.y[i]).max(), name
+    n, nn = ss.n, ss.net.n_nodes
+    P_ref = sol.y[2 * n:2 * n + nn]
+    swing = np.abs(P_ref - ss.net.mean_pressure).max()
+    for j, label in enumerate(ss.net.labels[:nn]):
+        assert np.abs(resp[label] - P_ref[j]).max() < 1e-2 * swing, label
