@@ -80,9 +80,8 @@ def test_symmetric_full_car_has_the_half_cars_modes_and_pairs():
         assert _rel(result.mode(name).eigenvalue, half["hop1"]) < EIG_TOL
     # the anti-phase pair splits into hop 2 (front and rear together, the body rolls) and the
     # warp, which is the roll-locked half car's hop 2
-    anti = sorted([result.mode("hop2_front").eigenvalue, result.mode("hop2_rear").eigenvalue],
-                  key=lambda l: l.imag)
-    assert _rel(anti[0], half["hop2"]) < EIG_TOL and _rel(anti[1], warp) < EIG_TOL
+    assert _rel(result.mode("hop2").eigenvalue, half["hop2"]) < EIG_TOL
+    assert _rel(result.mode("warp").eigenvalue, warp) < EIG_TOL
     assert _rel(warp, half["hop2"]) > 0.1
 
 

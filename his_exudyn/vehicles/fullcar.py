@@ -78,9 +78,12 @@ class FullCar(VehicleTemplate):
         "roll": ({"theta": 1.0}, "theta"),
         "pitch": ({"phi": 1.0}, "phi"),
         "hop1_front": ({"y_fl": 1.0, "y_fr": 1.0}, "y_fl"),    # front wheels in phase
-        "hop2_front": ({"y_fl": 1.0, "y_fr": -1.0}, "y_fl"),   # front wheels in anti-phase
         "hop1_rear": ({"y_rl": 1.0, "y_rr": 1.0}, "y_rl"),
-        "hop2_rear": ({"y_rl": 1.0, "y_rr": -1.0}, "y_rl"),
+        # the anti-phase wheel motions do not stay on one axle: both axles are coupled through
+        # the body roll alone, whatever the centre-of-mass position, so they pair into the half
+        # car's hop 2 (both axles alike, the body rolls) and the warp (axles opposed, no roll)
+        "hop2": ({"y_fl": 1.0, "y_fr": -1.0, "y_rl": 1.0, "y_rr": -1.0}, "y_fl"),
+        "warp": ({"y_fl": 1.0, "y_fr": -1.0, "y_rl": -1.0, "y_rr": 1.0}, "y_fl"),
     }
 
     def __init__(self, params: Params, wheelbase: float = 2.6, cg_to_front: float | None = None,
