@@ -336,6 +336,8 @@ class NewtonMatrix:
         self.sign = np.asarray(handle.dof_sign, float)
         self.fidx = self.n2 + np.asarray(sd.GetNodeLTGODE1(handle.ode1_node), int)
         self.M = np.asarray(mass_matrix, float)
+        # a 3-D body's mass matrix changes with its rotation coordinates: re-read it per call
+        self.constant_mass = bool(getattr(self.template, "constant_mass_matrix", True))
         self.roads = [road[w] for w in self.template.wheels]
         self.ii = np.ix_(self.idx, self.idx)
         self.i_f = np.ix_(self.idx, self.fidx)
@@ -350,6 +352,9 @@ class NewtonMatrix:
         h = solver.it.currentStepSize
         beta, gamma, am, af = solver.newmarkBeta, solver.newmarkGamma, solver.alphaM, solver.alphaF
         s2, gp = beta * h * h, gamma / (h * beta)
+        if not self.constant_mass:
+            self.M = np.asarray(solver.GetSystemMassMatrix(), float)
+            self._base = None
         if self._base is None or self._base[0] != (am, af):
             base = np.zeros((self.n2 + self.n1,) * 2)
             base[:self.n2, :self.n2] = ((1.0 - am) / (1.0 - af)) * self.M   # betaPrime s2 M

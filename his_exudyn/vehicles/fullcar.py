@@ -73,6 +73,9 @@ class FullCar(VehicleTemplate):
     dof_units = ["m", "m", "m", "m", "m", "rad", "rad"]
     wheels = ["front_left", "front_right", "rear_left", "rear_right"]
     struts = ["front_left", "front_right", "rear_left", "rear_right"]
+    #: the 3-D Exudyn body's mass matrix depends on its rotation coordinates (NewtonMatrix
+    #: re-reads it); the template's own mass_matrix is the one at the equilibrium
+    constant_mass_matrix = False
     mode_patterns = {
         "bounce": ({"y_v": 1.0}, "y_v"),
         "roll": ({"theta": 1.0}, "theta"),
