@@ -337,7 +337,7 @@ class NewtonMatrix:
         self.fidx = self.n2 + np.asarray(sd.GetNodeLTGODE1(handle.ode1_node), int)
         self.M = np.asarray(mass_matrix, float)
         # a 3-D body's mass matrix changes with its rotation coordinates: re-read it per call
-        self.constant_mass = bool(getattr(self.template, "constant_mass_matrix", True))
+        self.constant_mass = bool(self.template.constant_mass_matrix)
         self.roads = [road[w] for w in self.template.wheels]
         self.ii = np.ix_(self.idx, self.idx)
         self.i_f = np.ix_(self.idx, self.fidx)

@@ -28,6 +28,9 @@ class VehicleTemplate(ABC):
     #: named multibody motion patterns for mode classification:
     #: name -> (coefficients over dof_names, reference DOF for shape normalisation)
     mode_patterns: dict[str, tuple[dict[str, float], str]] = {}
+    #: False when the Exudyn model's mass matrix changes with the configuration (a 3-D body's
+    #: rotation coordinates): the solver's Newton matrix then re-reads it at every update
+    constant_mass_matrix = True
     #: strut seal friction (:class:`~his_exudyn.vehicles.seal.SealFriction`, the same law on
     #: every strut) or None: no friction, and no extra work anywhere
     seal = None
