@@ -131,6 +131,15 @@ SCHEMA: dict[str, dict[str, Spec]] = {
                                  doc="where the short pipe (and so the accumulator) sits: at each "
                                      "circuit's annulus chamber (mirror images) or at one side"),
     },
+    "full_car": {
+        # only the full car (FullCar, --vehicle fullcar) reads these; 0 = the stated default
+        "wheelbase": _f("m", 2.6, doc="full car: distance between the axles L", lo=0.1, hi=20.0),
+        "cg_to_front": _f("m", 0.0, "nonneg",
+                          doc="full car: centre of mass behind the front axle a (0: L/2)", hi=20.0),
+        "pitch_inertia": _f("kg m^2", 0.0, "nonneg",
+                            doc="full car: body pitch inertia (0: 2 M a b, dynamic index 1)",
+                            hi=1e7),
+    },
     "road": {
         "rise_time": _f("s", 0.005, doc="rise time of a smoothed step", lo=1e-6, hi=100.0),
         "max_height": _f("m", 0.15, doc="largest road input accepted before a run", hi=1.0),
@@ -418,6 +427,12 @@ def _cross_checks(p: dict) -> list[tuple[str, tuple[str, ...]]]:
             f"cylinder.travel_limit = {cyl['travel_limit']:g} m must be below "
             f"cylinder.dead_length = {cyl['dead_length']:g} m (a chamber would vanish)",
             ("cylinder.travel_limit", "cylinder.dead_length")))
+    fc = p.get("full_car")
+    if fc and fc["cg_to_front"] >= fc["wheelbase"]:
+        problems.append((
+            f"full_car.cg_to_front = {fc['cg_to_front']:g} m must be below "
+            f"full_car.wheelbase = {fc['wheelbase']:g} m (the centre of mass between the axles)",
+            ("full_car.cg_to_front", "full_car.wheelbase")))
     sim = p["simulation"]
     if sim["pressure_limit"] <= fluid["mean_pressure"]:
         problems.append((

@@ -127,3 +127,26 @@ def test_identify_a_simulated_pitch_decay_of_the_full_car(capsys):
         assert abs(lam - ref) / abs(ref) < 1e-3, name
     assert main(["identify", "--csv", "whatever.csv", "--vehicle", "fullcar"]) == 2
     assert capsys.readouterr().err.startswith("error: --vehicle only applies with --case")
+
+
+def test_full_car_geometry_from_the_parameter_file_and_flags_over_it(tmp_path, capsys):
+    """[full_car] in the parameter file sets the geometry (0: the stated defaults); the
+    command-line flags override it; an impossible pair is a one-line cross-check error."""
+    from his_exudyn import params as P
+    from his_exudyn.vehicles import FullCar
+    p = P.load(overrides={"full_car.cg_to_front": 1.1, "full_car.pitch_inertia": 1200.0})
+    car = FullCar(p)
+    assert (car.a, car.b_rear, car.Ip) == (1.1, 1.5, 1200.0)
+    assert FullCar(P.default()).a == pytest.approx(1.3)          # 0 in the file: mid-wheelbase
+    assert FullCar(p, cg_to_front=1.0).a == 1.0                   # an argument wins
+    out = tmp_path / "g"
+    assert main(["simulate", "--vehicle", "fullcar", "--case", "none", "--t-end", "0.05",
+                 "--set", "full_car.cg_to_front=1.1", "--wheelbase", "2.8", "--out", str(out),
+                 "--quiet", "--no-plot"]) == 0
+    info = json.loads((out / "manifest.json").read_text())["info"]
+    assert (info["wheelbase_m"], info["cg_to_front_m"]) == (2.8, 1.1)
+    capsys.readouterr()
+    code = main(["modes", "--vehicle", "fullcar", "--set", "full_car.cg_to_front=3"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("error: ") and len(err.strip().splitlines()) == 1
+    assert "full_car.cg_to_front = 3 m must be below full_car.wheelbase = 2.6 m" in err

@@ -130,6 +130,11 @@ def sensitivities(params: Params, keys: Sequence[str] | None = None,
     keys = list(params.scalar_keys() if keys is None else keys)
     out = {name: [] for name in targets}
     skipped = {}
+    from ..vehicles import FullCar
+    if not isinstance(vehicle, FullCar):   # the [full_car] geometry means nothing to it
+        for key in [k for k in keys if k.startswith("full_car.")]:
+            skipped[key] = f"not read by {type(vehicle).__name__}"
+            keys.remove(key)
     for key in keys:
         p = float(params.get(key))
         if p == 0.0:

@@ -27,11 +27,13 @@ def add_vehicle_arguments(parser: argparse.ArgumentParser) -> None:
                         help="halfcar (the paper's roll plane, default) or fullcar (bounce, roll "
                         "and pitch: the parameter file's half car on each axle)")
     parser.add_argument("--wheelbase", type=float, default=None, metavar="L",
-                        help="fullcar: wheelbase [m] (default 2.6)")
+                        help="fullcar: wheelbase [m] (default: full_car.wheelbase, 2.6)")
     parser.add_argument("--cg-to-front", type=float, default=None, metavar="A",
-                        help="fullcar: centre of mass behind the front axle [m] (default L/2)")
+                        help="fullcar: centre of mass behind the front axle [m] "
+                        "(default: full_car.cg_to_front, else L/2)")
     parser.add_argument("--pitch-inertia", type=float, default=None, metavar="J",
-                        help="fullcar: pitch inertia [kg m^2] (default 2 M a b)")
+                        help="fullcar: pitch inertia [kg m^2] "
+                        "(default: full_car.pitch_inertia, else 2 M a b)")
 
 
 def vehicle_from_args(args, params):

@@ -50,7 +50,8 @@ if TYPE_CHECKING:
 class FullCar(VehicleTemplate):
     """7-DOF full car with four HIS struts, from a half-car parameter set.
 
-    wheelbase [m]; cg_to_front a [m] (default wheelbase/2), the rear axle is at
+    wheelbase [m] (default ``full_car.wheelbase`` of the parameter set, 2.6 m); cg_to_front
+    a [m] (default ``full_car.cg_to_front``, whose 0 means wheelbase/2), the rear axle is at
     b = wheelbase - a behind the centre of mass; pitch_inertia [kg m^2] (default 2M a b, the
     common estimate "dynamic index 1": the pitch radius of gyration squared equals a b, so the
     front and rear suspensions carry the body as two independent masses); yaw_inertia
@@ -89,11 +90,19 @@ class FullCar(VehicleTemplate):
         "warp": ({"y_fl": 1.0, "y_fr": -1.0, "y_rl": -1.0, "y_rr": 1.0}, "y_fl"),
     }
 
-    def __init__(self, params: Params, wheelbase: float = 2.6, cg_to_front: float | None = None,
-                 pitch_inertia: float | None = None, circuits: list[Circuit] | None = None,
-                 yaw_inertia: float | None = None):
+    def __init__(self, params: Params, wheelbase: float | None = None,
+                 cg_to_front: float | None = None, pitch_inertia: float | None = None,
+                 circuits: list[Circuit] | None = None, yaw_inertia: float | None = None):
         self.params = params
         v = params["vehicle"]
+        # geometry: the arguments, else the parameter set's [full_car] (0 there: the default)
+        fc = params["full_car"]
+        if wheelbase is None:
+            wheelbase = fc["wheelbase"]
+        if cg_to_front is None and fc["cg_to_front"] > 0:
+            cg_to_front = fc["cg_to_front"]
+        if pitch_inertia is None and fc["pitch_inertia"] > 0:
+            pitch_inertia = fc["pitch_inertia"]
         L = float(wheelbase)
         a = L / 2.0 if cg_to_front is None else float(cg_to_front)
         if not (math.isfinite(L) and L > 0 and 0.0 < a < L):
