@@ -48,10 +48,13 @@ class Response:
         body = "\n".join([",".join(map(repr, row)) for row in cols.tolist()])
         return write_text(path, head.getvalue() + body + ("\n" if len(cols) else ""))
 
-    def record(self, channels=("y_wl", "y_wr", "y_v", "theta"), t_start: float | None = None,
-               t_end: float | None = None):
-        """An identification :class:`~his_exudyn.identification.record.Record` of ``channels``."""
+    def record(self, channels=None, t_start: float | None = None, t_end: float | None = None):
+        """An identification :class:`~his_exudyn.identification.record.Record` of ``channels``
+        (default: the simulated template's DOFs, ``info["dofs"]``; the half car's
+        y_wl, y_wr, y_v, theta for a response without them)."""
         from .identification.record import Record
+        if channels is None:
+            channels = self.info.get("dofs", ("y_wl", "y_wr", "y_v", "theta"))
         data = np.column_stack([self.channels[c] for c in channels])
         rec = Record(self.t.copy(), data, list(channels), [self.units.get(c, "") for c in channels])
         if t_start is not None or t_end is not None:

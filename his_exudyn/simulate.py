@@ -322,7 +322,8 @@ def _collect(mbs, handle, vehicle, road, t, rec) -> Response:
         for k, (i, acc) in enumerate(net.accumulators):
             name = "V_gas_" + net.nodes[i].label[2:]
             ch[name], units[name] = Vg[:, k], "m^3"
-    return Response(t, ch, units, {"states": X, "q": q, "qd": qd, "z": Z})
+    return Response(t, ch, units, {"states": X, "q": q, "qd": qd, "z": Z,
+                                   "dofs": list(vehicle.dof_names)})
 
 
 def simulate_case(case: str, height: float = 0.05, t_end: float | None = None,

@@ -12,9 +12,9 @@ Per strut, on the body: ``F_f = F_c tanh(zdot / v_s) + c_s zdot`` (``cylinder.se
   car), 6e-8 (full car), 4e-9 (quarter car) of the row maxima in the ODE2 rows; 3.6e-2 if the
   friction's derivative is left out (Newton then needs 10934 instead of 3882 iterations and
   6591 instead of 79 Jacobians on the 1 s roll bump);
-* linearisation: analytic vs Exudyn path 4.2e-8 (v_s = 2 cm/s; 1.3e-6 at 5 mm/s, the
-  central-difference error (h / v_s)^2 / 3 of the tanh with the 1e-5 m/s step); the friction
-  adds exactly the viscous damping F_c / v_s + c_s per strut at rest;
+* linearisation: analytic vs Exudyn path 7e-9 (v_s = 2 cm/s) and 1.3e-8 (5 mm/s; the Exudyn
+  path's rate step is 2e-4 v_s, a fixed 1e-5 m/s gave 1.3e-6); the friction adds exactly the
+  viscous damping F_c / v_s + c_s per strut at rest;
 * energy over the 10 s repeated-bump run with F_c = 200 N: closure 4.5e-6 of the 916 J
   throughput, seal dissipation 57.7 J (fluid 88.3 J, 122.5 J without friction), equal to the
   trapezoidal integral of F_f zdot on the samples to 5e-6;
@@ -259,9 +259,15 @@ def test_linearised_friction_is_a_viscous_damper_on_both_paths():
                           "cylinder.seal_viscous": cs})
     vehicle = HalfCarRollPlane(p)
     analytic, exudyn = linearize(vehicle), linearize(vehicle, "exudyn")
-    assert relative_difference(exudyn.A, analytic.A) < 1e-6     # measured 4.2e-8
+    assert relative_difference(exudyn.A, analytic.A) < 1e-6     # measured 7e-9
     assert relative_difference(exudyn.Br, analytic.Br) < 1e-6
     assert relative_difference(exudyn.Brd, analytic.Brd) < 1e-6
+    # a narrow tanh (v_s = 5 mm/s): the Exudyn path's rate step follows v_s (1.3e-8 measured;
+    # a fixed 1e-5 m/s step gave 1.3e-6)
+    narrow = HalfCarRollPlane(P.load(overrides={"cylinder.seal_friction": Fc,
+                                                "cylinder.seal_friction_velocity": 0.005}))
+    assert relative_difference(linearize(narrow, "exudyn").scaled()[0],
+                               linearize(narrow).scaled()[0]) < 1e-7
     # against the frictionless model: only the velocity block changes, by the damper
     # c = F_c / v_s + c_s between body mount and wheel of each strut
     bare = HalfCarRollPlane(P.default())

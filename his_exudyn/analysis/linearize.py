@@ -245,7 +245,13 @@ def exudyn_jacobian(vehicle: VehicleTemplate, step: float = EXUDYN_STEP):
     f = ExudynStateDerivative(vehicle)
     ss = CoupledStateSpace(vehicle)
     X0 = ss.equilibrium()
-    S = np.r_[np.ones(2 * vehicle.n_dof), vehicle.network.scale]
+    # rates (DOF rates and the road rate) see the seal friction's tanh, which bends over its
+    # regularisation velocity v_s: a step of 2e-4 v_s keeps the central difference's error
+    # (step / v_s)^2 / 3 at 1e-8 (the fixed step gave 1.3e-6 at v_s = 5 mm/s)
+    seal = getattr(vehicle, "seal", None)
+    rate_step = min(step, 2e-4 * seal.velocity) if seal is not None else step
+    n = vehicle.n_dof
+    S = np.r_[np.ones(n), np.full(n, rate_step / step), vehicle.network.scale]
     nw = len(vehicle.wheels)
     r0 = np.zeros(nw)
     A = np.empty((len(X0), len(X0)))
@@ -258,7 +264,7 @@ def exudyn_jacobian(vehicle: VehicleTemplate, step: float = EXUDYN_STEP):
         e = np.zeros(nw)
         e[j] = step
         Br[:, j] = (f(X0, e, r0) - f(X0, -e, r0)) / (2 * step)
-        Brd[:, j] = (f(X0, r0, e) - f(X0, r0, -e)) / (2 * step)
+        Brd[:, j] = (f(X0, r0, e * rate_step / step) - f(X0, r0, -e * rate_step / step)) / (2 * rate_step)
     return A, Br, Brd, {"idle_acceleration": f.idle_acceleration}
 
 

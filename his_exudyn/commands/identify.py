@@ -107,7 +107,7 @@ def _record(args):
         from ..simulate import simulate
         road = vehicle_case_inputs(args.case, height, vehicle.wheels, params["road"]["rise_time"])
         rec = simulate(params, road, t_end, vehicle=vehicle,
-                       label=f"{args.case} {height:g} m").record(vehicle.dof_names)
+                       label=f"{args.case} {height:g} m").record()
     if args.t_start is None:
         # identify the free decay: from the end of the road step (it starts at t = 0)
         try:
