@@ -211,21 +211,26 @@ def build_halfcar(template, mbs, road: dict[str, RoadInput]) -> ExudynVehicle:
     return handle
 
 
-def _cartesian_strut(force, delta_ref: float, seal=None):
+def _cartesian_strut(force, delta_ref: float, seal=None, axis: int = 1):
     """springForceUserFunction of a vertical strut between a body mount (marker 0) and a
-    wheel (marker 1): the displacement is marker 1 minus marker 0, so its y component is the
-    strut compression plus the reference height difference ``delta_ref`` [m], and the y
-    component of the velocity (marker 1 minus marker 0) the compression rate, which gives
-    the seal friction (:class:`~his_exudyn.vehicles.seal.SealFriction` or None)."""
+    wheel (marker 1), the global ``axis`` vertical (y: 1, the half car; x: 0, the full car):
+    the displacement is marker 1 minus marker 0, so its vertical component is the strut
+    compression plus the reference height difference ``delta_ref`` [m], and the vertical
+    component of the velocity the compression rate, which gives the seal friction
+    (:class:`~his_exudyn.vehicles.seal.SealFriction` or None)."""
 
     if seal is None:
         def f(mbs_, t, itemNumber, displacement, velocity, stiffness, damping, offset):
-            return [0.0, float(force(displacement[1] - delta_ref)), 0.0]
+            out = [0.0, 0.0, 0.0]
+            out[axis] = float(force(displacement[axis] - delta_ref))
+            return out
         return f
     friction = seal.scalar_function()
 
     def f_seal(mbs_, t, itemNumber, displacement, velocity, stiffness, damping, offset):
-        return [0.0, float(force(displacement[1] - delta_ref)) + friction(velocity[1]), 0.0]
+        out = [0.0, 0.0, 0.0]
+        out[axis] = float(force(displacement[axis] - delta_ref)) + friction(velocity[axis])
+        return out
 
     return f_seal
 

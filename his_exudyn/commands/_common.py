@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 
 def add_params_arguments(parser: argparse.ArgumentParser) -> None:
@@ -50,7 +51,7 @@ def vehicle_from_args(args, params):
         from ..vehicles import HalfCarRollPlane
         return HalfCarRollPlane(params)
     for flag, v in geometry.items():
-        if v is not None and not (isinstance(v, float) and v == v and abs(v) != float("inf") and v > 0):
+        if v is not None and not (math.isfinite(v) and v > 0):
             unit = "kg m^2" if flag == "--pitch-inertia" else "m"
             raise ParameterError(f"{flag} = {v!r} {unit} must be a positive finite number")
     from ..vehicles import FullCar

@@ -274,7 +274,6 @@ class ScaledContentRHS:
                     f += c * xi[offset + i]
                 return f
 
-            force.terms, force.F0, force.d = terms, F0, d
             return force
         # general networks: each chamber pressure in closed form from its content and zj
         # (FluidNetwork.strain_changes and Fluid.pressure_change, on Python floats)

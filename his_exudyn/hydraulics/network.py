@@ -17,7 +17,7 @@ derivative of :meth:`FluidNetwork.rhs`.
 The same equations in conservative form (what the Exudyn model integrates): the state
 ``y = [m (oil content per node, m^3 at the reference pressure), Q]`` with ``dm_i/dt`` = the
 branch flows into node i (:meth:`FluidNetwork.content_rates`) and the pressures recovered from
-``m = m(p, z)`` (:meth:`FluidNetwork.node_pressures`).
+``m = m(p, z)`` (:meth:`FluidNetwork.pressure_changes`).
 """
 
 from __future__ import annotations

@@ -245,24 +245,6 @@ class FullCar(VehicleTemplate):
 _BODY_COORDS = (0, 5, 4)   # y_v, theta (psi2), phi (psi1)
 
 
-def _vertical_strut(force, delta_ref: float, seal=None):
-    """springForceUserFunction of a strut between a body mount (marker 0) and a wheel
-    (marker 1), global x vertical: returns ``[F, 0, 0]`` from the strut compression
-    ``displacement[0] - delta_ref``, plus the seal friction of the compression rate
-    ``velocity[0]`` with ``seal`` (the exudyn_model._cartesian_strut of this layout)."""
-
-    if seal is None:
-        def f(mbs_, t, itemNumber, displacement, velocity, stiffness, damping, offset):
-            return [float(force(displacement[0] - delta_ref)), 0.0, 0.0]
-        return f
-    friction = seal.scalar_function()
-
-    def f_seal(mbs_, t, itemNumber, displacement, velocity, stiffness, damping, offset):
-        return [float(force(displacement[0] - delta_ref)) + friction(velocity[0]), 0.0, 0.0]
-
-    return f_seal
-
-
 def build_fullcar(template: FullCar, mbs, road: dict) -> ExudynVehicle:
     """Build the full car (template :class:`FullCar`) in ``mbs``; global x vertical (see the
     module docstring), gravity -x.
@@ -277,8 +259,8 @@ def build_fullcar(template: FullCar, mbs, road: dict) -> ExudynVehicle:
                                       ObjectRigidBody)
     from exudyn.rigidBodyUtilities import RigidBodyInertia
 
-    from ..exudyn_model import (ExudynVehicle, _tyre_force_function, add_fluid_network,
-                                strut_force_function)
+    from ..exudyn_model import (ExudynVehicle, _cartesian_strut, _tyre_force_function,
+                                add_fluid_network, strut_force_function)
 
     g = template.g
     # one reference height for body and wheels: the strut compression comes from marker
@@ -336,8 +318,8 @@ def build_fullcar(template: FullCar, mbs, road: dict) -> ExudynVehicle:
     for m_bc, m_wp, j in struts:
         handle.strut_connectors.append(mbs.AddObject(ObjectConnectorCartesianSpringDamper(
             markerNumbers=[m_bc, m_wp], stiffness=[0.0, 0.0, 0.0], damping=[0.0, 0.0, 0.0],
-            springForceUserFunction=_vertical_strut(strut_force_function(handle, j), delta_ref,
-                                                    template.seal))))
+            springForceUserFunction=_cartesian_strut(strut_force_function(handle, j), delta_ref,
+                                                     template.seal, axis=0))))
     return handle
 
 
